@@ -79,7 +79,7 @@ fn plain(c: [usize; 3]) -> Plain {
 fn plain_with(c: [usize; 3], material: &Material, shear_rate: f64) -> Plain {
     let max = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64) * H;
     let m = mesh::graded_box(DVec3::ZERO, max, H, None, 1.2);
-    let model = build_material(material);
+    let model = build_material(material).expect("a solid material");
     let density = model.reference_density();
     let mut materials = MaterialTable::default();
     materials.push("material", model);

@@ -14,6 +14,7 @@ use kerf_systems::contact::Walls;
 use kerf_systems::diagnostics::EnergyReport;
 use kerf_systems::resources::*;
 use kerf_systems::solid::SolidWorkspace;
+use kerf_systems::sph::SphWorkspace;
 use kerf_systems::{SimSet, Step};
 
 use crate::error::KerfError;
@@ -157,6 +158,15 @@ impl Simulation {
         }
         if world.resource::<SolidWorkspace>().node_count() > 0 {
             kerf_systems::integrate::add_to_schedule(&mut schedule);
+            if world.contains_resource::<Gravity>() {
+                kerf_systems::loads::add_gravity_to_schedule(&mut schedule);
+            }
+        }
+        if world
+            .get_resource::<SphWorkspace>()
+            .is_some_and(|s| s.particle_count() > 0)
+        {
+            kerf_systems::sph::add_to_schedule(&mut schedule);
         }
         kerf_systems::diagnostics::add_to_schedule(&mut schedule);
         crate::record::systems::add_to_schedule(&mut schedule);
@@ -360,7 +370,40 @@ impl Simulation {
         let element_setup = size_of::<[u32; 8]>() * 2 + size_of::<Entity>() + entity_meta;
         let per_node = node_components + node_workspace + node_setup;
         let per_element = element_components + element_workspace + element_setup;
-        (ws.node_count() * per_node + ws.element_count() * per_element) as u64 + (16 << 20)
+        let solids = (ws.node_count() * per_node + ws.element_count() * per_element) as u64;
+        solids + self.particle_memory_estimate() + (16 << 20)
+    }
+
+    /// SPH particles: components, the slot and sorted arrays, neighbour lists and pass
+    /// outputs, with ghosts as a share of the real particles.
+    fn particle_memory_estimate(&self) -> u64 {
+        use kerf_systems::sph::kernel_sums::{DensityOut, ForceOut};
+        use std::mem::size_of;
+        let (mut particles, mut pairs) = (0usize, 0usize);
+        for b in &self.reports {
+            if let Some(f) = &b.fluid {
+                particles += f.particles;
+                pairs += f.particles * f.lattice_neighbours;
+            }
+        }
+        if particles == 0 {
+            return 0;
+        }
+        let tick = 2 * size_of::<u32>();
+        let components = 2 * size_of::<glam::DVec3>() * 2 // position, velocity, acceleration
+            + 7 * size_of::<f64>() // mass, density, pressure, h, density rate, heat, alpha
+            + size_of::<u32>() + 2 + size_of::<Entity>()
+            + 12 * tick;
+        // Slot arrays (x, v, m, h, rho, alpha, grad scale, fluid, entity, rank, accelerations).
+        let slots = 2 * 24 + 5 * 8 + 2 + 8 + 4 + 3 * 24 + 8;
+        // Sorted arrays with their ghosts (~20% more on open boxes), grid keys, pass outputs.
+        let sorted =
+            (2 * 24 + 9 * 8 + 2 + 4 + 2 + 16 + 8 + size_of::<DensityOut>() + size_of::<ForceOut>())
+                * 6
+                / 5;
+        // Neighbour lists: u32 per pair, with compression raising the count by ~50%.
+        let lists = 4 * pairs * 3 / 2;
+        ((components + slots + sorted) * particles + lists) as u64
     }
 
     /// Schedule conflicts found when the schedule was built.
@@ -644,18 +687,15 @@ impl Simulation {
                 .iter()
                 .map(|(b, s)| {
                     let spec = &self.scene.scene.bodies[b.id.0 as usize];
-                    let crate::scene::schema::Body::Solid(solid) = spec;
                     let report = &self.reports[b.id.0 as usize];
+                    let v0 = spec.velocity();
                     BodyResult {
                         name: b.name.clone(),
                         mass_kg: s.mass_kg,
                         nodes: report.nodes,
                         elements: report.elements,
-                        initial_velocity_m_s: [
-                            solid.velocity.0,
-                            solid.velocity.1,
-                            solid.velocity.2,
-                        ],
+                        particles: report.fluid.as_ref().map_or(0, |f| f.particles),
+                        initial_velocity_m_s: [v0.0, v0.1, v0.2],
                         final_velocity_m_s: s.velocity().to_array(),
                         kinetic_energy_j: s.kinetic_energy_j,
                         internal_energy_j: s.internal_energy_j,

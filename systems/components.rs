@@ -20,9 +20,11 @@ pub struct BodyId(pub u16);
 pub struct Body {
     pub id: BodyId,
     pub name: String,
-    /// Dense slot ranges of the body's nodes and elements.
+    /// Dense slot ranges of the body's nodes and elements (FE solids) or particles (SPH
+    /// fluids); the ranges a body does not have are empty.
     pub nodes: std::ops::Range<u32>,
     pub elements: std::ops::Range<u32>,
+    pub particles: std::ops::Range<u32>,
 }
 
 /// Per-body summary written each step by the stages (energies in J, momentum in kg m/s).
@@ -37,7 +39,7 @@ pub struct BodySummary {
     pub hourglass_mode_energy_j: f64,
     pub momentum: DVec3,
     pub max_speed_m_s: f64,
-    /// The node moving fastest (where an instability shows first).
+    /// The node (or particle) moving fastest (where an instability shows first).
     pub fastest_node: Option<Entity>,
     pub min_time_step_s: f64,
     /// The element with the most kinetic energy in hourglass modes.
@@ -187,3 +189,74 @@ pub struct MaterialState {
 /// Generalised hourglass forces of the stiffness form (N), one vector per hourglass mode.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct HourglassForce(pub [DVec3; 4]);
+
+// ---------------------------------------------------------------------------------------
+// SPH particles
+// ---------------------------------------------------------------------------------------
+
+/// Marks an SPH particle entity. A particle also carries [`ParticleSlot`], [`BodyId`],
+/// [`Position`], [`Velocity`], [`Mass`] and the components below.
+#[derive(Component, Clone, Copy, Debug, Default)]
+pub struct SphParticle;
+
+/// Dense slot of a particle in [`crate::sph::SphWorkspace`] arrays (spawn order).
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ParticleSlot(pub u32);
+
+/// Mass density (kg/m^3) at the current step.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Density(pub f64);
+
+/// Pressure from the fluid's equation of state (Pa, positive in compression).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pressure(pub f64);
+
+/// Smoothing length h (m); the kernel support is 2h.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct SmoothingLength(pub f64);
+
+/// Acceleration of a particle this step (m/s^2). The KernelSums stage *sets* it to the SPH
+/// pressure and viscous acceleration plus gravity; later systems (the Contact stage, user
+/// body forces) *add* to it; Integrate reads the sum, like [`Force`] for FE nodes.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Acceleration(pub DVec3);
+
+/// The particle's own artificial-viscosity coefficient alpha: constant (the scene's) without
+/// the viscosity switch; with it, raised by compression and decaying in smooth flow
+/// (Morris and Monaghan 1997).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct ViscosityAlpha(pub f64);
+
+/// Rate of change of density from the continuity equation this step (kg/m^3/s).
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct DensityRate(pub f64);
+
+/// Energy per unit mass turned into heat by artificial and physical viscosity so far
+/// (J/kg). The fluid's reversible compression energy is a function of density alone (the
+/// EOS is barotropic) and is not stored.
+#[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
+pub struct DissipatedEnergy(pub f64);
+
+/// Per-fluid-body figures written each step by the SPH stages.
+#[derive(Component, Clone, Debug, Default, PartialEq)]
+pub struct FluidSummary {
+    pub particles: u64,
+    /// Largest |rho/rho0 - 1| over the body's particles.
+    pub max_density_error: f64,
+    pub max_pressure_pa: f64,
+    pub min_pressure_pa: f64,
+    /// Neighbours per particle (within the kernel support, ghosts included).
+    pub neighbours_min: u32,
+    pub neighbours_mean: f64,
+    pub neighbours_max: u32,
+    /// Fraction of particles whose nearest neighbour is closer than the clumping distance
+    /// (a fraction of the local spacing `(m/rho)^(1/3)`): the signature of the tensile
+    /// instability.
+    pub clumped_fraction: f64,
+    /// Compression energy `sum m e(rho)` (J) and viscous heat (J); their sum is the body's
+    /// internal energy in [`BodySummary`].
+    pub compression_energy_j: f64,
+    pub dissipated_energy_j: f64,
+    /// Particles put back in front of a wall they had crossed (since the start).
+    pub wall_reflections: u64,
+}

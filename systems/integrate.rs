@@ -1,6 +1,7 @@
 //! Stage Integrate: explicit central differences (leapfrog) for FE nodes with boundary
-//! conditions (the formulas are on [`SolidWorkspace::node_pass`]), the clock advance, and
-//! the kinetic energy and external work of the step.
+//! conditions (the formulas are on [`SolidWorkspace::node_pass`]) and the kinetic energy and
+//! external work of the step; [`advance_clock`] runs after every integrator (the SPH one is
+//! [`crate::sph::integrate`]).
 
 use std::time::Instant;
 
@@ -29,6 +30,9 @@ pub struct EnergyLedger {
     /// The previous step's energy inputs, for the trapezoidal mean.
     pub last_external_power_j: f64,
     pub last_contact_power_j: f64,
+    /// The same for SPH particles: body forces, and the wall images' power.
+    pub last_fluid_external_j: f64,
+    pub last_fluid_boundary_j: f64,
 }
 
 /// Adds the node integrator to the Integrate stage.
@@ -78,7 +82,7 @@ type NodeQuery<'w, 's> = Query<
 #[allow(clippy::too_many_arguments)]
 pub fn central_difference(
     mut ws: ResMut<SolidWorkspace>,
-    mut clock: ResMut<SimClock>,
+    clock: Res<SimClock>,
     mut failure: ResMut<Failure>,
     mut ledger: ResMut<EnergyLedger>,
     mut timings: ResMut<StageTimings>,
@@ -178,8 +182,16 @@ pub fn central_difference(
             summary.fastest_node = s.fastest.map(|i| ws.node_entity[i as usize]);
         }
     }
+    timings.add(SimSet::Integrate, started);
+}
+
+/// Advances the clock by the step's dt, after every integrator (unless the step failed).
+pub fn advance_clock(mut clock: ResMut<SimClock>, failure: Res<Failure>) {
+    if failure.is_set() {
+        return;
+    }
+    let dt = clock.dt_s;
     clock.time_s += dt;
     clock.step += 1;
     clock.dt_prev_s = dt;
-    timings.add(SimSet::Integrate, started);
 }

@@ -7,6 +7,7 @@
 //! Layout: one file per stage or method.
 //! - [`components`]: what nodes, elements and bodies carry.
 //! - [`solid`]: the hex8 element kernel ([`solid::hex8`]) and the dense slot workspace.
+//! - [`sph`]: SPH fluids (stages NeighbourGrid and KernelSums, and their integrator).
 //! - [`materials`]: the [`materials::SolidMaterial`] trait and its models.
 //! - [`stress_update`]: stage StressUpdate (element forces, stable time step).
 //! - [`erosion`]: stage ErosionDeletion (element deletion, exterior faces).
@@ -29,6 +30,7 @@ pub mod math;
 pub mod parallel;
 pub mod resources;
 pub mod solid;
+pub mod sph;
 pub mod stress_update;
 pub mod time_step;
 
@@ -49,7 +51,8 @@ pub enum SimSet {
     ErosionDeletion,
     /// Walls and contact forces (the step's dt is known from here on).
     Contact,
-    /// Central-difference update of velocities and positions; clock advance.
+    /// Central-difference update of velocities and positions (nodes and particles); the
+    /// clock advances right after.
     Integrate,
     /// Diagnostics, then recording to MCAP.
     Record,
@@ -109,6 +112,11 @@ pub fn configure_stages(schedule: &mut Schedule) {
         time_step::choose_time_step
             .after(SimSet::ErosionDeletion)
             .before(SimSet::Contact),
+    );
+    schedule.add_systems(
+        integrate::advance_clock
+            .after(SimSet::Integrate)
+            .before(SimSet::Record),
     );
 }
 

@@ -29,3 +29,21 @@ pub fn apply_loads(loads: Res<NodalLoads>, mut nodes: Query<&mut Force, With<FeN
         }
     }
 }
+
+/// Adds the gravity system (the body force `m g` on FE nodes) to the Contact stage, ordered
+/// before the walls.
+pub fn add_gravity_to_schedule(schedule: &mut Schedule) {
+    schedule.add_systems(apply_gravity.in_set(SimSet::Contact).before(rigid_walls));
+}
+
+/// Adds `m g` to every FE node's [`Force`]. (SPH particles get gravity in their
+/// [`Acceleration`] from the KernelSums stage.)
+pub fn apply_gravity(
+    gravity: Res<crate::resources::Gravity>,
+    mut nodes: Query<(&Mass, &mut Force), With<FeNode>>,
+) {
+    let g = gravity.0;
+    for (m, mut f) in nodes.iter_mut() {
+        f.0 += m.0 * g;
+    }
+}

@@ -200,3 +200,8 @@ impl StageTimings {
         self.seconds = [0.0; SimSet::COUNT];
     }
 }
+
+/// Uniform body-force acceleration on every node and particle (m/s^2), e.g. gravity
+/// `(0, -9.81, 0)`, or the driving acceleration of a periodic channel flow. Absent: none.
+#[derive(Resource, Clone, Copy, Debug, Default, PartialEq)]
+pub struct Gravity(pub DVec3);

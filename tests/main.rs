@@ -5,6 +5,7 @@ mod cli;
 mod common;
 mod determinism;
 mod failure_modes;
+mod fluids;
 mod materials;
 mod plugins;
 mod recording;

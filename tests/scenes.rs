@@ -35,7 +35,16 @@ fn every_shipped_scene_loads_and_spawns() {
         )
         .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         assert!(!sim.body_reports().is_empty());
-        assert!(sim.initial_stable_time_step().is_some());
+        // A step limit: the elements' stable step, or (fluid-only scenes) the SPH one.
+        let fluid_dt = sim
+            .body_reports()
+            .iter()
+            .filter_map(|b| b.fluid.as_ref())
+            .map(|f| f.initial_dt_s)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            sim.initial_stable_time_step().is_some() || (fluid_dt > 0.0 && fluid_dt.is_finite())
+        );
     }
 }
 

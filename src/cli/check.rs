@@ -29,6 +29,28 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
     }
     println!("bodies:");
     for b in sim.body_reports() {
+        if let Some(f) = &b.fluid {
+            println!(
+                "  {}: SPH fluid, {} particles, mass {:.4e} kg, material '{}' (sound speed {:.1} m/s), volume {:.4e} m^3",
+                b.name,
+                thousands(f.particles),
+                b.mass_kg,
+                b.material,
+                b.wave_speed_m_s,
+                f.volume_m3
+            );
+            println!(
+                "    spacing {:.4e} x {:.4e} x {:.4e} m, smoothing length {:.4e} m, {} neighbours per interior particle; \
+                 acoustic step {:.4e} s",
+                f.spacing_m[0],
+                f.spacing_m[1],
+                f.spacing_m[2],
+                f.smoothing_length_m,
+                f.lattice_neighbours,
+                f.initial_dt_s
+            );
+            continue;
+        }
         let q = &b.quality;
         println!(
             "  {}: {} nodes, {} elements, mass {:.4e} kg, material '{}' (wave speed {:.1} m/s)",
@@ -95,7 +117,23 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
                 }
             );
         }
-        None => println!("time step: no deformable bodies"),
+        None => {
+            let fluid_dt = sim
+                .body_reports()
+                .iter()
+                .filter_map(|b| b.fluid.as_ref().map(|f| (f.initial_dt_s, &b.name)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            match (fluid_dt, time.fixed_dt) {
+                (_, Some(dt)) => println!("time step: fixed {dt:.4e} s"),
+                (Some((dt, body)), None) => println!(
+                    "time step: SPH acoustic limit {dt:.4e} s (fluid '{body}', initial state; shocks shorten it), \
+                     end time {:.4e} s: at least {} steps",
+                    time.end_time,
+                    thousands((time.end_time / dt).ceil() as usize)
+                ),
+                (None, None) => println!("time step: no deformable bodies"),
+            }
+        }
     }
     println!("memory: about {} resident", bytes(sim.memory_estimate()));
     let report = sim.schedule_report()?;

@@ -54,12 +54,13 @@ pub fn play(
         None => println!("recording {}", file.display()),
     }
     println!(
-        "  {} messages: {} stats, {} events, {} node / {} element snapshots, {} surface updates",
+        "  {} messages: {} stats, {} events, {} node / {} element / {} particle snapshots, {} surface updates",
         thousands(run.message_count),
         thousands(run.stats.len()),
         run.events.len(),
         run.node_snapshots.len(),
         run.element_snapshots.len(),
+        run.particle_snapshots.len(),
         run.surface_updates
     );
     if let Some(t) = &run.truncated {
@@ -104,6 +105,7 @@ pub fn play(
                 s.max_speed_m_s
             );
         }
+        print_fluid_table(&run.stats, rows);
         let stage_totals: Vec<f64> = (0..run.stats[0].stage_time_s.len())
             .map(|k| {
                 run.stats
@@ -157,11 +159,7 @@ fn print_snapshot(run: &RunFile, t: f64) {
                     let (imax, vmax) = argmax(speed);
                     let (_, dmax) = argmax(disp);
                     let y = c.get("y").unwrap_or(&[]);
-                    let (ymin, ymax) = y
-                        .iter()
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                            (a.min(*v), b.max(*v))
-                        });
+                    let (ymin, ymax) = range_of(y);
                     println!(
                         "  nodes at t = {:.6e} s: {} nodes; max speed {:.4e} m/s (node {imax}); max displacement {:.4e} m; y from {:.6e} to {:.6e} m",
                         s.time_s,
@@ -180,11 +178,7 @@ fn print_snapshot(run: &RunFile, t: f64) {
                 Ok(c) => {
                     let (ivm, vm) = argmax(c.get("von_mises").unwrap_or(&[]));
                     let p = c.get("pressure").unwrap_or(&[]);
-                    let (pmin, pmax) = p
-                        .iter()
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                            (a.min(*v), b.max(*v))
-                        });
+                    let (pmin, pmax) = range_of(p);
                     let (_, eq) = argmax(c.get("equivalent_strain").unwrap_or(&[]));
                     let at = |name: &str| {
                         c.get(name)
@@ -218,10 +212,93 @@ fn print_snapshot(run: &RunFile, t: f64) {
                 Err(e) => println!("  elements: cannot decode ({e})"),
             }
         }
-        if nodes.is_none() && elements.is_none() {
+        let particles = run.particles_at(&body, t);
+        if let Some(s) = particles {
+            match s.cloud.columns() {
+                Ok(c) => {
+                    let (imax, vmax) = argmax(c.get("speed").unwrap_or(&[]));
+                    let (ip, pmax) = argmax(c.get("pressure").unwrap_or(&[]));
+                    let rho = c.get("density").unwrap_or(&[]);
+                    let (rmin, rmax) = range_of(rho);
+                    let at = |name: &str| {
+                        c.get(name)
+                            .and_then(|v| v.get(ip))
+                            .copied()
+                            .unwrap_or(f64::NAN)
+                    };
+                    println!(
+                        "  particles at t = {:.6e} s: {} particles; max speed {:.4e} m/s (particle {imax}); max pressure {:.4e} Pa \
+                         (particle {ip} at ({:.4e}, {:.4e}, {:.4e}) m); density {:.2} .. {:.2} kg/m^3",
+                        s.time_s,
+                        c.len(),
+                        vmax,
+                        pmax,
+                        at("x"),
+                        at("y"),
+                        at("z"),
+                        rmin,
+                        rmax
+                    );
+                }
+                Err(e) => println!("  particles: cannot decode ({e})"),
+            }
+        }
+        if nodes.is_none() && elements.is_none() && particles.is_none() {
             println!("  no snapshots recorded");
         }
     }
+}
+
+/// The SPH summaries of each fluid at evenly spaced records.
+fn print_fluid_table(stats: &[StatsRecord], rows: usize) {
+    let Some(first) = stats.first() else { return };
+    for (f, fluid) in first.fluids.iter().enumerate() {
+        println!(
+            "fluid '{}' ({} particles):\n  {:>8} {:>12} {:>12} {:>12} {:>12} {:>10} {:>14} {:>9}",
+            fluid.name,
+            fluid.particles,
+            "step",
+            "time_s",
+            "kinetic_j",
+            "max_p_pa",
+            "min_p_pa",
+            "rho_err_%",
+            "neighbours",
+            "clump_%"
+        );
+        let n = stats.len();
+        let rows = rows.max(2).min(n);
+        for k in 0..rows {
+            let s = &stats[if rows == 1 {
+                0
+            } else {
+                k * (n - 1) / (rows - 1)
+            }];
+            let Some(x) = s.fluids.get(f) else { continue };
+            println!(
+                "  {:>8} {:>12.4e} {:>12.4e} {:>12.4e} {:>12.4e} {:>10.3} {:>14} {:>9.2}",
+                s.step,
+                s.time_s,
+                x.kinetic_energy_j,
+                x.max_pressure_pa,
+                x.min_pressure_pa,
+                100.0 * x.max_density_error,
+                format!(
+                    "{}/{:.1}/{}",
+                    x.neighbours_min, x.neighbours_mean, x.neighbours_max
+                ),
+                100.0 * x.clumped_fraction
+            );
+        }
+    }
+}
+
+/// Smallest and largest value.
+fn range_of(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(*x), b.max(*x))
+        })
 }
 
 fn argmax(v: &[f64]) -> (usize, f64) {
@@ -289,6 +366,24 @@ pub fn write_csv(stats: &[StatsRecord], path: &Path) -> Result<(), KerfError> {
             header.push(format!("{}.{f}", w.name));
         }
     }
+    const FLUID_COLUMNS: [&str; 11] = [
+        "kinetic_energy_j",
+        "compression_energy_j",
+        "dissipated_energy_j",
+        "max_density_error",
+        "max_pressure_pa",
+        "min_pressure_pa",
+        "neighbours_min",
+        "neighbours_mean",
+        "neighbours_max",
+        "clumped_fraction",
+        "pair_interactions",
+    ];
+    for f in &first.fluids {
+        for c in FLUID_COLUMNS {
+            header.push(format!("{}.{c}", f.name));
+        }
+    }
     writeln!(out, "{}", header.join(",")).map_err(io)?;
     for s in stats {
         let mut row: Vec<String> = vec![s.step.to_string()];
@@ -327,6 +422,23 @@ pub fn write_csv(stats: &[StatsRecord], path: &Path) -> Result<(), KerfError> {
             row.push(format!("{:e}", w.normal_force_n));
             row.push(w.nodes_in_contact.to_string());
             row.push(format!("{:e}", w.max_penetration_m));
+        }
+        for f in &s.fluids {
+            for v in [
+                f.kinetic_energy_j,
+                f.compression_energy_j,
+                f.dissipated_energy_j,
+                f.max_density_error,
+                f.max_pressure_pa,
+                f.min_pressure_pa,
+                f.neighbours_min as f64,
+                f.neighbours_mean,
+                f.neighbours_max as f64,
+                f.clumped_fraction,
+                f.pair_interactions as f64,
+            ] {
+                row.push(format!("{v:e}"));
+            }
         }
         writeln!(out, "{}", row.join(",")).map_err(io)?;
     }

@@ -1,10 +1,12 @@
 //! Hexahedral meshes: the [`HexMesh`] container, its quality measures and exterior faces,
-//! and the generators (graded box, sphere).
+//! and the generators (graded box, sphere); and the particle lattices that fill SPH bodies.
 
 mod graded_box;
+mod lattice;
 mod sphere;
 
 pub use graded_box::{graded_axis, graded_box};
+pub use lattice::{ParticleLattice, box_lattice, cylinder_lattice};
 pub use sphere::{grade_toward, sphere};
 
 use std::collections::HashMap;
@@ -20,7 +22,7 @@ pub struct HexMesh {
 }
 
 /// Element quality summary of a mesh (what `kerf check` prints).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct MeshQuality {
     /// Smallest corner-Jacobian ratio (1 = parallelepiped; <= 0 = inverted corner).
     pub min_jacobian_ratio: f64,

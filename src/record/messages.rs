@@ -59,6 +59,9 @@ pub struct StatsRecord {
     pub max_speed_m_s: f64,
     pub bodies: Vec<BodyStats>,
     pub walls: Vec<WallStats>,
+    /// SPH figures per fluid body (absent in runs without fluids).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fluids: Vec<FluidStats>,
     /// Seconds spent in kerf's systems per stage this step, in stage order.
     pub stage_time_s: Vec<f64>,
     /// Wall-clock seconds since the run started.
@@ -93,6 +96,38 @@ pub struct BodyStats {
     /// Sum of the initial volumes of the deleted elements (m^3).
     #[serde(deserialize_with = "lenient::number")]
     pub eroded_volume_m3: f64,
+}
+
+/// SPH figures of one fluid body in `/stats`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FluidStats {
+    pub name: String,
+    pub particles: u64,
+    #[serde(deserialize_with = "lenient::number")]
+    pub kinetic_energy_j: f64,
+    /// Compression energy (J); with the dissipated heat it makes the internal energy.
+    #[serde(deserialize_with = "lenient::number")]
+    pub compression_energy_j: f64,
+    #[serde(deserialize_with = "lenient::number")]
+    pub dissipated_energy_j: f64,
+    /// Largest |rho/rho0 - 1|.
+    #[serde(deserialize_with = "lenient::number")]
+    pub max_density_error: f64,
+    #[serde(deserialize_with = "lenient::number")]
+    pub max_pressure_pa: f64,
+    #[serde(deserialize_with = "lenient::number")]
+    pub min_pressure_pa: f64,
+    pub neighbours_min: u32,
+    #[serde(deserialize_with = "lenient::number")]
+    pub neighbours_mean: f64,
+    pub neighbours_max: u32,
+    /// Fraction of particles closer to a neighbour than the clumping distance.
+    #[serde(deserialize_with = "lenient::number")]
+    pub clumped_fraction: f64,
+    pub wall_reflections: u64,
+    /// Pair interactions of the step's force evaluation (all fluids) and ghost particles.
+    pub pair_interactions: u64,
+    pub ghosts: u64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -175,6 +210,9 @@ pub struct BodyResult {
     pub mass_kg: f64,
     pub nodes: usize,
     pub elements: usize,
+    /// SPH particles (0 for solids).
+    #[serde(default)]
+    pub particles: usize,
     #[serde(deserialize_with = "lenient::vec3")]
     pub initial_velocity_m_s: [f64; 3],
     #[serde(deserialize_with = "lenient::vec3")]

@@ -19,7 +19,7 @@ pub struct ReadError {
     pub message: String,
 }
 
-/// A point-cloud snapshot on `/nodes/<body>` or `/elements/<body>`.
+/// A point-cloud snapshot on `/nodes/<body>`, `/elements/<body>` or `/particles/<body>`.
 #[derive(Clone, Debug)]
 pub struct Snapshot {
     pub topic: String,
@@ -41,6 +41,8 @@ pub struct RunFile {
     pub meshes: BTreeMap<String, MeshRecord>,
     pub node_snapshots: Vec<Snapshot>,
     pub element_snapshots: Vec<Snapshot>,
+    /// `/particles/<body>` snapshots (SPH).
+    pub particle_snapshots: Vec<Snapshot>,
     /// Number of `/surface/<body>` scene updates.
     pub surface_updates: usize,
     /// Other JSON channels (user probes), by topic.
@@ -153,6 +155,12 @@ impl RunFile {
                     time_s,
                     cloud: serde_json::from_slice(&msg.data).map_err(bad)?,
                 }),
+                t if t.starts_with("/particles/") => run.particle_snapshots.push(Snapshot {
+                    topic: t.to_string(),
+                    body: body_of("/particles/"),
+                    time_s,
+                    cloud: serde_json::from_slice(&msg.data).map_err(bad)?,
+                }),
                 t if t.starts_with("/surface/") => run.surface_updates += 1,
                 t => {
                     let v: serde_json::Value = serde_json::from_slice(&msg.data).map_err(bad)?;
@@ -180,6 +188,18 @@ impl RunFile {
             nearest(&self.node_snapshots, body, time_s),
             nearest(&self.element_snapshots, body, time_s),
         )
+    }
+
+    /// The `/particles/<body>` snapshot nearest `time_s`.
+    pub fn particles_at(&self, body: &str, time_s: f64) -> Option<&Snapshot> {
+        self.particle_snapshots
+            .iter()
+            .filter(|s| s.body == body)
+            .min_by(|a, b| {
+                (a.time_s - time_s)
+                    .abs()
+                    .total_cmp(&(b.time_s - time_s).abs())
+            })
     }
 
     pub fn body_names(&self) -> Vec<String> {

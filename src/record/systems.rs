@@ -12,6 +12,7 @@ use kerf_systems::diagnostics::{self, EnergyReport};
 use kerf_systems::math::SymTensor;
 use kerf_systems::resources::*;
 use kerf_systems::solid::SolidWorkspace;
+use kerf_systems::sph::{SphCounters, SphWorkspace};
 
 use super::Recorder;
 use super::foxglove::{PointCloud, surface_update};
@@ -84,6 +85,8 @@ pub fn stats_record(
     walls: Option<&Walls>,
     timings: &StageTimings,
     bodies: &[(&Body, &BodySummary)],
+    fluids: &[(&Body, &BodySummary, &FluidSummary)],
+    counters: Option<&SphCounters>,
     started: Instant,
 ) -> StatsRecord {
     let governing = limits.governing.as_ref();
@@ -147,6 +150,26 @@ pub fn stats_record(
                     .collect()
             })
             .unwrap_or_default(),
+        fluids: fluids
+            .iter()
+            .map(|(b, s, f)| FluidStats {
+                name: b.name.clone(),
+                particles: f.particles,
+                kinetic_energy_j: s.kinetic_energy_j,
+                compression_energy_j: f.compression_energy_j,
+                dissipated_energy_j: f.dissipated_energy_j,
+                max_density_error: f.max_density_error,
+                max_pressure_pa: f.max_pressure_pa,
+                min_pressure_pa: f.min_pressure_pa,
+                neighbours_min: f.neighbours_min,
+                neighbours_mean: f.neighbours_mean,
+                neighbours_max: f.neighbours_max,
+                clumped_fraction: f.clumped_fraction,
+                wall_reflections: f.wall_reflections,
+                pair_interactions: counters.map_or(0, |c| c.pair_interactions),
+                ghosts: counters.map_or(0, |c| c.ghosts),
+            })
+            .collect(),
         stage_time_s: timings.seconds.to_vec(),
         wall_time_s: started.elapsed().as_secs_f64(),
     }
@@ -165,6 +188,8 @@ pub fn record_stats_and_events(
     mut recorder: ResMut<Recorder>,
     mut tracker: ResMut<RunTracker>,
     bodies: Query<(&Body, &BodySummary)>,
+    fluids: Query<(&Body, &BodySummary, &FluidSummary)>,
+    sph: Option<Res<SphWorkspace>>,
 ) {
     // The first steps are left out, as the energy check leaves them: a velocity imposed at
     // the start dominates energies that are still tiny.
@@ -191,6 +216,8 @@ pub fn record_stats_and_events(
     if due {
         let mut list: Vec<(&Body, &BodySummary)> = bodies.iter().collect();
         list.sort_by_key(|(b, _)| b.id);
+        let mut fluid_list: Vec<_> = fluids.iter().collect();
+        fluid_list.sort_by_key(|(b, ..)| b.id);
         let stats = stats_record(
             &clock,
             &report,
@@ -198,6 +225,8 @@ pub fn record_stats_and_events(
             walls.as_deref(),
             &timings,
             &list,
+            &fluid_list,
+            sph.as_deref().map(|s| &s.counters),
             tracker.started,
         );
         if recorder.wants(Channel::Stats) {
@@ -228,12 +257,15 @@ pub fn record_snapshots(
         &ElementState,
         &MaterialState,
     )>,
+    sph: Option<Res<SphWorkspace>>,
+    particles: Query<ParticleFields, With<SphParticle>>,
 ) {
     let wanted = [
         Channel::Mesh,
         Channel::Nodes,
         Channel::Elements,
         Channel::Surface,
+        Channel::Particles,
     ];
     if !wanted.iter().any(|c| recorder.wants(*c)) {
         return;
@@ -246,6 +278,11 @@ pub fn record_snapshots(
         return;
     }
     recorder.snapshot_requested = false;
+    if let Some(sph) = sph.as_deref()
+        && recorder.wants(Channel::Particles)
+    {
+        record_particles(&clock, &mut recorder, sph, &particles);
+    }
     let n = ws.node_count();
     let mut x = vec![DVec3::ZERO; n];
     let mut v = vec![DVec3::ZERO; n];
@@ -462,6 +499,74 @@ pub fn record_snapshots(
                 &update,
             );
         }
+    }
+}
+
+type ParticleFields = (
+    &'static ParticleSlot,
+    &'static Position,
+    &'static Velocity,
+    &'static Pressure,
+    &'static Density,
+    &'static SmoothingLength,
+);
+
+/// `/particles/<body>`: one point cloud per fluid body.
+fn record_particles(
+    clock: &SimClock,
+    recorder: &mut Recorder,
+    sph: &SphWorkspace,
+    particles: &Query<ParticleFields, With<SphParticle>>,
+) {
+    let n = sph.particle_count();
+    let mut rows = vec![[0.0f64; 10]; n];
+    for (slot, x, v, p, rho, h) in particles.iter() {
+        let s = slot.0 as usize;
+        if s < n {
+            rows[s] = [
+                x.0.x,
+                x.0.y,
+                x.0.z,
+                v.0.x,
+                v.0.y,
+                v.0.z,
+                v.0.length(),
+                p.0,
+                rho.0,
+                h.0,
+            ];
+        }
+    }
+    let t_ns = super::log_time_ns(clock.time_s);
+    for fluid in &sph.fluids {
+        let range = fluid.particles.start as usize..fluid.particles.end as usize;
+        let cols: Vec<Vec<f64>> = (0..10)
+            .map(|c| rows[range.clone()].iter().map(|r| r[c]).collect())
+            .collect();
+        let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
+        let pc = PointCloud::new(
+            t_ns,
+            &[
+                "x",
+                "y",
+                "z",
+                "vx",
+                "vy",
+                "vz",
+                "speed",
+                "pressure",
+                "density",
+                "smoothing_length",
+            ],
+            &refs,
+        );
+        recorder.write_json(
+            &format!("/particles/{}", fluid.name),
+            schemas::POINT_CLOUD_NAME,
+            schemas::point_cloud,
+            clock.time_s,
+            &pc,
+        );
     }
 }
 

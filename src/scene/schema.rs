@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 use kerf_systems::diagnostics::DiagnosticsConfig;
 use kerf_systems::resources::TimeStepControl;
 use kerf_systems::solid::hex8;
+use kerf_systems::sph::SphParams;
 use serde::{Deserialize, Serialize};
 
 /// A point or vector, written `(x, y, z)`.
@@ -29,6 +30,17 @@ pub struct Scene {
     pub loads: Vec<Load>,
     #[serde(default)]
     pub walls: Vec<Wall>,
+    /// Uniform body-force acceleration on every node and particle (m/s^2), e.g.
+    /// `(0, -9.81, 0)`. Default none.
+    #[serde(default)]
+    pub gravity: Vec3,
+    /// Periodic axes of the fluid domain: what leaves through one face comes back through
+    /// the other (SPH bodies only).
+    #[serde(default)]
+    pub periodic: Vec<Periodic>,
+    /// SPH method choices (used when the scene has fluid bodies).
+    #[serde(default)]
+    pub sph: Sph,
     pub time: Time,
     #[serde(default)]
     pub output: Output,
@@ -69,6 +81,49 @@ pub enum Material {
         #[serde(default)]
         damage: Option<Damage>,
     },
+    /// A fluid for SPH bodies: barotropic pressure law and Newtonian viscosity.
+    Fluid {
+        /// rho0 (kg/m^3), the density at zero pressure
+        density: f64,
+        eos: FluidEos,
+        /// Dynamic viscosity (Pa s), default 0 (inviscid)
+        #[serde(default)]
+        viscosity: f64,
+        /// Tension cut-off (Pa, at most 0): lower pressures are clamped to it. Default none.
+        #[serde(default)]
+        min_pressure: Option<f64>,
+    },
+}
+
+/// Pressure law of a fluid (pressure from density alone).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum FluidEos {
+    /// Mie-Gruneisen on the linear Hugoniot `Us = C0 + S up`; the Gruneisen coefficient
+    /// must be 0 (no energy dependence). Water of the reference model: C0 1450, S 0.
+    MieGruneisen {
+        /// C0 (m/s)
+        sound_speed: f64,
+        /// S (default 0)
+        #[serde(default)]
+        slope: f64,
+        /// gamma0 (must be 0)
+        #[serde(default)]
+        gruneisen: f64,
+    },
+    /// Tait: `p = rho0 c0^2 / gamma ((rho/rho0)^gamma - 1)`, the weakly compressible choice
+    /// for slow free-surface flows (c0 at least ten times the fastest flow speed).
+    Tait {
+        /// c0 (m/s)
+        sound_speed: f64,
+        /// gamma (default 7)
+        #[serde(default = "default_tait_exponent")]
+        exponent: f64,
+    },
+}
+
+fn default_tait_exponent() -> f64 {
+    7.0
 }
 
 /// Equation of state (pressure from density and internal energy).
@@ -114,14 +169,224 @@ fn default_triaxiality_cutoff() -> f64 {
 pub enum Body {
     /// A finite-element solid of 8-node hexahedra.
     Solid(SolidBody),
+    /// An SPH fluid: particles on a cubic lattice filling a shape.
+    Fluid(FluidBody),
 }
 
 impl Body {
     pub fn name(&self) -> &str {
         match self {
             Body::Solid(b) => &b.name,
+            Body::Fluid(b) => &b.name,
         }
     }
+
+    pub fn material(&self) -> &str {
+        match self {
+            Body::Solid(b) => &b.material,
+            Body::Fluid(b) => &b.material,
+        }
+    }
+
+    /// Initial velocity (m/s).
+    pub fn velocity(&self) -> Vec3 {
+        match self {
+            Body::Solid(b) => b.velocity,
+            Body::Fluid(b) => b.velocity,
+        }
+    }
+}
+
+/// An SPH body. Particles sit on a cubic lattice of the given spacing (aligned with the
+/// axes for a box, with the axis for a cylinder); each carries the mass `rho0 V / N` of an
+/// equal share of the shape's volume V, so the body has the exact mass of its shape.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBody {
+    pub name: String,
+    /// Name of a `Fluid` entry in `materials`.
+    pub material: String,
+    pub shape: FluidShape,
+    /// Particle spacing (m).
+    pub spacing: f64,
+    /// Initial velocity of every particle (m/s).
+    #[serde(default)]
+    pub velocity: Vec3,
+    /// Start in hydrostatic equilibrium under `gravity`: pressure `rho0 |g| depth` below the
+    /// body's top (along -g), density from the EOS. Default: at rest pressure 0.
+    #[serde(default)]
+    pub hydrostatic: bool,
+    /// Uniform initial pressure (Pa, default 0), added to the hydrostatic one: the particles
+    /// start at the density the EOS gives for it, and their masses match that density. A
+    /// negative value starts the body in tension (the tensile-instability test).
+    #[serde(default)]
+    pub pressure: f64,
+    /// Keep only the positive side of the plane normal to each listed axis through the
+    /// shape's centre (a box's centre, a cylinder's base point), and make that plane a
+    /// free-slip mirror: a symmetry plane. A quarter jet with `[X, Z]` costs a quarter.
+    #[serde(default)]
+    pub symmetry: Vec<Axis>,
+}
+
+/// Shapes an SPH body can fill.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum FluidShape {
+    /// Axis-aligned box `[min, max]`; the spacing is adjusted per axis to fill it exactly.
+    Box { min: Vec3, max: Vec3 },
+    /// Solid cylinder from `base` along `axis` (any direction) for `length`, of `diameter`:
+    /// the water jet. Layers normal to the axis, exactly `length / spacing` (rounded) of them.
+    Cylinder {
+        base: Vec3,
+        axis: Vec3,
+        diameter: f64,
+        length: f64,
+    },
+}
+
+/// One periodic axis of the fluid domain.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Periodic {
+    pub axis: Axis,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// SPH method choices; every field has a default.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Sph {
+    #[serde(default)]
+    pub kernel: SphKernel,
+    /// Initial smoothing length over the particle spacing.
+    #[serde(default = "default_smoothing_ratio")]
+    pub smoothing_ratio: f64,
+    /// h follows the density in compression, `h = h0 (rho0/rho)^(1/3)` (never above h0), so
+    /// the neighbour count stays about constant under compression (default true).
+    #[serde(default = "default_true")]
+    pub variable_smoothing: bool,
+    #[serde(default)]
+    pub artificial_viscosity: ArtificialViscosity,
+    /// delta-SPH density diffusion coefficient (typically 0.1). Default off.
+    #[serde(default)]
+    pub density_diffusion: Option<f64>,
+    /// XSPH velocity smoothing coefficient (typically 0.5). Default off.
+    #[serde(default)]
+    pub xsph: Option<f64>,
+    /// Monaghan artificial stress coefficient (typically 0.2), against the tensile
+    /// instability. Default off.
+    #[serde(default)]
+    pub artificial_stress: Option<f64>,
+    #[serde(default)]
+    pub density: SphDensity,
+    /// Courant number of the SPH time-step limits.
+    #[serde(default = "default_courant")]
+    pub courant: f64,
+    /// Scale kernel gradients by the inverse of their first moment (Johnson and Beissel's
+    /// normalization, scalar form), so pressure gradients and divergences are exact on the
+    /// particle lattice (default true).
+    #[serde(default = "default_true")]
+    pub normalize_gradient: bool,
+}
+
+fn default_smoothing_ratio() -> f64 {
+    SphParams::default().smoothing_ratio
+}
+
+fn default_courant() -> f64 {
+    SphParams::default().courant
+}
+
+impl Default for Sph {
+    fn default() -> Self {
+        Self {
+            kernel: SphKernel::default(),
+            smoothing_ratio: default_smoothing_ratio(),
+            variable_smoothing: true,
+            artificial_viscosity: ArtificialViscosity::default(),
+            density_diffusion: None,
+            xsph: None,
+            artificial_stress: None,
+            density: SphDensity::default(),
+            courant: default_courant(),
+            normalize_gradient: true,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+pub enum SphKernel {
+    /// Johnson et al. (1996); stable in compression (the reference study's choice).
+    #[default]
+    Quadratic,
+    CubicSpline,
+    WendlandC2,
+}
+
+/// Monaghan (1992) artificial viscosity.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ArtificialViscosity {
+    /// The linear coefficient (the largest, with the switch).
+    #[serde(default = "default_alpha")]
+    pub alpha: f64,
+    /// The quadratic coefficient (scaled with the particle's alpha, with the switch).
+    #[serde(default = "default_beta")]
+    pub beta: f64,
+    /// The Morris-Monaghan switch: each particle's alpha rises in compression and decays to
+    /// `alpha_min` in smooth flow. Default on; `switch: None` keeps alpha constant.
+    #[serde(default = "default_switch")]
+    pub switch: Option<ViscositySwitch>,
+}
+
+/// Bounds and decay of the viscosity switch.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ViscositySwitch {
+    pub alpha_min: f64,
+    /// alpha relaxes to alpha_min over `h / (decay c)`.
+    #[serde(default = "default_decay")]
+    pub decay: f64,
+}
+
+fn default_switch() -> Option<ViscositySwitch> {
+    let d = SphParams::default();
+    d.alpha_min.map(|alpha_min| ViscositySwitch {
+        alpha_min,
+        decay: d.alpha_decay,
+    })
+}
+
+fn default_decay() -> f64 {
+    SphParams::default().alpha_decay
+}
+
+fn default_alpha() -> f64 {
+    SphParams::default().alpha
+}
+
+fn default_beta() -> f64 {
+    SphParams::default().beta
+}
+
+impl Default for ArtificialViscosity {
+    fn default() -> Self {
+        Self {
+            alpha: default_alpha(),
+            beta: default_beta(),
+            switch: default_switch(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+pub enum SphDensity {
+    /// The continuity equation (works with free surfaces).
+    #[default]
+    Continuity,
+    /// Kernel summation each step (flows without free surfaces only).
+    Summation,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -367,7 +632,8 @@ pub enum Dof {
     StrainRate(f64),
 }
 
-/// An infinite rigid plane; `normal` points to the side where bodies are.
+/// An infinite rigid plane; `normal` points to the side where bodies are. Solids meet it by
+/// `method`; fluids meet it as a mirror plane with the `slip` condition.
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Wall {
@@ -379,6 +645,18 @@ pub struct Wall {
     /// Bodies it acts on (empty: all).
     #[serde(default)]
     pub bodies: Vec<String>,
+    /// Tangential condition for fluids (default free slip: frictionless).
+    #[serde(default)]
+    pub slip: Slip,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+pub enum Slip {
+    /// Frictionless: the fluid slides along the wall.
+    #[default]
+    Free,
+    /// The fluid sticks to the wall (velocity zero there).
+    NoSlip,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Default)]
@@ -468,6 +746,7 @@ fn all_channels() -> Vec<Channel> {
         Channel::Nodes,
         Channel::Elements,
         Channel::Surface,
+        Channel::Particles,
     ]
 }
 
@@ -498,6 +777,9 @@ pub enum Channel {
     Elements,
     /// `/surface/<body>`: exterior faces coloured by a field (foxglove.SceneUpdate).
     Surface,
+    /// `/particles/<body>`: SPH particle positions, velocities, pressure and density
+    /// (foxglove.PointCloud).
+    Particles,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]

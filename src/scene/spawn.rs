@@ -16,6 +16,11 @@ use kerf_systems::resources::*;
 use kerf_systems::solid::hex8::{self, ElementParams, HourglassControl};
 use kerf_systems::solid::{BodyMesh, BodyOptions, ErosionParams, SolidWorkspace, lumped_masses};
 
+use kerf_systems::sph::boundaries::{MirrorPlane, PeriodicAxis};
+use kerf_systems::sph::{
+    DensityMethod, FluidBody as FluidInfo, FluidEos, FluidMaterial, Kernel, SphParams, SphWorkspace,
+};
+
 use super::locate::FieldPath;
 use super::schema::{self, Body as BodySpec, Dof as DofSpec, Mesh, Region, Scene};
 use super::validate::Issue;
@@ -32,6 +37,22 @@ pub struct BodyReport {
     pub quality: MeshQuality,
     pub constrained_nodes: usize,
     pub wave_speed_m_s: f64,
+    /// For SPH bodies.
+    pub fluid: Option<FluidReport>,
+}
+
+/// What spawning made of an SPH body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FluidReport {
+    pub particles: usize,
+    /// Lattice spacing along its three directions (m).
+    pub spacing_m: [f64; 3],
+    pub smoothing_length_m: f64,
+    /// Neighbours of an interior particle of the initial lattice.
+    pub lattice_neighbours: usize,
+    pub volume_m3: f64,
+    /// SPH acoustic time-step limit of the initial state (s).
+    pub initial_dt_s: f64,
 }
 
 /// Builds the mesh a generator describes (before symmetry cuts), with the symmetry axes
@@ -111,9 +132,9 @@ fn to_dof(d: DofSpec) -> Dof {
     }
 }
 
-/// The model a scene's material describes.
-pub fn build_material(m: &schema::Material) -> Box<dyn SolidMaterial> {
-    match m {
+/// The solid model a scene's material describes (`None` for a fluid: see [`build_fluid`]).
+pub fn build_material(m: &schema::Material) -> Option<Box<dyn SolidMaterial>> {
+    Some(match m {
         schema::Material::Elastic {
             density,
             youngs_modulus,
@@ -163,7 +184,8 @@ pub fn build_material(m: &schema::Material) -> Box<dyn SolidMaterial> {
                 }),
             })
         }
-    }
+        schema::Material::Fluid { .. } => return None,
+    })
 }
 
 /// Spawns the scene into `world` and inserts the shared resources. Returns per-body
@@ -176,15 +198,30 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     // Materials, in the (sorted) order of the scene's map.
     let mut materials = MaterialTable::default();
     for (name, m) in &scene.materials {
-        materials.push(name.clone(), build_material(m));
+        if let Some(model) = build_material(m) {
+            materials.push(name.clone(), model);
+        }
     }
 
     let mut ws = SolidWorkspace::default();
+    let mut sph = SphWorkspace {
+        params: sph_params(&scene.sph),
+        fluid_of_body: vec![None; scene.bodies.len()],
+        ..Default::default()
+    };
     let mut nodal_loads = NodalLoads::default();
     let mut reports = Vec::new();
     for (b, spec) in scene.bodies.iter().enumerate() {
-        let BodySpec::Solid(body) = spec;
         let path = root.field("bodies").index(b);
+        let body = match spec {
+            BodySpec::Solid(body) => body,
+            BodySpec::Fluid(fluid) => {
+                if let Some(r) = spawn_fluid(world, scene, b, fluid, &mut sph, &mut issues) {
+                    reports.push(r);
+                }
+                continue;
+            }
+        };
         let material_id = materials
             .names
             .iter()
@@ -397,6 +434,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
                 name: body.name.clone(),
                 nodes: nodes.clone(),
                 elements,
+                particles: 0..0,
             },
             BodySummary {
                 mass_kg: mass,
@@ -422,6 +460,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
             wave_speed_m_s: material
                 .moduli(&Default::default(), &probe)
                 .wave_speed(density),
+            fluid: None,
         });
     }
     if !issues.is_empty() {
@@ -429,7 +468,26 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     }
 
     let mut walls = Walls::default();
-    for w in &scene.walls {
+    for (i, w) in scene.walls.iter().enumerate() {
+        let acts_on_fluid = scene.bodies.iter().any(|b| {
+            matches!(b, BodySpec::Fluid(_))
+                && (w.bodies.is_empty() || w.bodies.iter().any(|n| n == b.name()))
+        });
+        if acts_on_fluid {
+            sph.boundaries.mirrors.push(MirrorPlane {
+                wall: Some(i),
+                point: DVec3::from(w.point),
+                normal: DVec3::from(w.normal).normalize(),
+                no_slip: w.slip == schema::Slip::NoSlip,
+                bodies: (!w.bodies.is_empty()).then(|| {
+                    w.bodies
+                        .iter()
+                        .filter_map(|n| scene.bodies.iter().position(|b| b.name() == n))
+                        .map(|b| b as u16)
+                        .collect()
+                }),
+            });
+        }
         let mut wall = RigidWall::new(
             w.name.clone(),
             DVec3::from(w.point),
@@ -461,6 +519,22 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     if !nodal_loads.entries.is_empty() {
         world.insert_resource(nodal_loads);
     }
+    if !sph.fluids.is_empty() {
+        sph.boundaries.periodic = scene
+            .periodic
+            .iter()
+            .map(|p| PeriodicAxis {
+                axis: p.axis.index(),
+                min: p.min,
+                max: p.max,
+            })
+            .collect();
+        world.insert_resource(sph);
+    }
+    let gravity = DVec3::from(scene.gravity);
+    if gravity != DVec3::ZERO {
+        world.insert_resource(Gravity(gravity));
+    }
     world.insert_resource(ExteriorFaces::of(&ws));
     world.insert_resource(materials);
     world.insert_resource(ws);
@@ -487,4 +561,288 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     world.init_resource::<EnergyLedger>();
     world.init_resource::<EnergyReport>();
     Ok(reports)
+}
+
+/// The SPH method choices of a scene.
+pub fn sph_params(s: &schema::Sph) -> SphParams {
+    SphParams {
+        kernel: match s.kernel {
+            schema::SphKernel::Quadratic => Kernel::Quadratic,
+            schema::SphKernel::CubicSpline => Kernel::CubicSpline,
+            schema::SphKernel::WendlandC2 => Kernel::WendlandC2,
+        },
+        smoothing_ratio: s.smoothing_ratio,
+        variable_smoothing: s.variable_smoothing,
+        alpha: s.artificial_viscosity.alpha,
+        beta: s.artificial_viscosity.beta,
+        alpha_min: s.artificial_viscosity.switch.map(|w| w.alpha_min),
+        alpha_decay: s
+            .artificial_viscosity
+            .switch
+            .map_or(SphParams::default().alpha_decay, |w| w.decay),
+        density_diffusion: s.density_diffusion.unwrap_or(0.0),
+        xsph: s.xsph.unwrap_or(0.0),
+        artificial_stress: s.artificial_stress.unwrap_or(0.0),
+        density: match s.density {
+            schema::SphDensity::Continuity => DensityMethod::Continuity,
+            schema::SphDensity::Summation => DensityMethod::Summation,
+        },
+        courant: s.courant,
+        normalize_gradient: s.normalize_gradient,
+        ..Default::default()
+    }
+}
+
+/// The fluid model a scene's `Fluid` material describes (`None` for solid materials).
+pub fn build_fluid(m: &schema::Material) -> Option<FluidMaterial> {
+    let schema::Material::Fluid {
+        density,
+        eos,
+        viscosity,
+        min_pressure,
+    } = m
+    else {
+        return None;
+    };
+    Some(FluidMaterial {
+        density_kg_m3: *density,
+        eos: match *eos {
+            schema::FluidEos::MieGruneisen {
+                sound_speed,
+                slope,
+                gruneisen,
+            } => FluidEos::MieGruneisen(MieGruneisen {
+                c0_m_s: sound_speed,
+                s: slope,
+                gamma0: gruneisen,
+                a: 0.0,
+            }),
+            schema::FluidEos::Tait {
+                sound_speed,
+                exponent,
+            } => FluidEos::Tait {
+                c0_m_s: sound_speed,
+                gamma: exponent,
+            },
+        },
+        viscosity_pa_s: *viscosity,
+        min_pressure_pa: *min_pressure,
+    })
+}
+
+/// Neighbours of a particle inside a simple cubic lattice of spacing 1 within `2 h`.
+pub fn lattice_neighbours(smoothing_ratio: f64) -> usize {
+    let r = 2.0 * smoothing_ratio;
+    let n = r.ceil() as i64;
+    let mut count = 0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let d2 = (i * i + j * j + k * k) as f64;
+                if d2 > 0.0 && d2 < r * r {
+                    count += 1;
+                }
+            }
+        }
+    }
+    count
+}
+
+/// Spawns one SPH body (scene body `b`): its particles, its body entity, and its entry in
+/// the SPH workspace.
+fn spawn_fluid(
+    world: &mut World,
+    scene: &Scene,
+    b: usize,
+    spec: &schema::FluidBody,
+    sph: &mut SphWorkspace,
+    issues: &mut Vec<Issue>,
+) -> Option<BodyReport> {
+    let path = FieldPath::root().field("bodies").index(b);
+    let material = build_fluid(&scene.materials[&spec.material]).expect("validated: a fluid");
+    let lattice = match spec.shape {
+        schema::FluidShape::Box { min, max } => {
+            mesh::box_lattice(DVec3::from(min), DVec3::from(max), spec.spacing)
+        }
+        schema::FluidShape::Cylinder {
+            base,
+            axis,
+            diameter,
+            length,
+        } => mesh::cylinder_lattice(
+            DVec3::from(base),
+            DVec3::from(axis),
+            diameter,
+            length,
+            spec.spacing,
+        ),
+    };
+    // Symmetry planes: keep the positive side, mirror in the plane.
+    let centre = match spec.shape {
+        schema::FluidShape::Box { min, max } => 0.5 * (DVec3::from(min) + DVec3::from(max)),
+        schema::FluidShape::Cylinder { base, .. } => DVec3::from(base),
+    };
+    let mut lattice = lattice;
+    for axis in &spec.symmetry {
+        let a = axis.index();
+        lattice.positions.retain(|p| p[a] > centre[a]);
+        lattice.volume_m3 *= 0.5;
+        let mut normal = DVec3::ZERO;
+        normal[a] = 1.0;
+        sph.boundaries.mirrors.push(MirrorPlane {
+            wall: None,
+            point: centre,
+            normal,
+            no_slip: false,
+            bodies: Some(vec![b as u16]),
+        });
+    }
+    if lattice.positions.is_empty() {
+        issues.push(Issue {
+            path: path.field("shape"),
+            message: format!(
+                "the shape holds no particles at spacing {:.4e} m; use a smaller spacing",
+                spec.spacing
+            ),
+        });
+        return None;
+    }
+    for (i, w) in scene.walls.iter().enumerate() {
+        if !w.bodies.is_empty() && !w.bodies.contains(&spec.name) {
+            continue;
+        }
+        let n = DVec3::from(w.normal).normalize();
+        let pt = DVec3::from(w.point);
+        let worst = lattice
+            .positions
+            .iter()
+            .map(|p| (*p - pt).dot(n))
+            .fold(f64::INFINITY, f64::min);
+        if worst < 0.0 {
+            issues.push(Issue {
+                path: FieldPath::root().field("walls").index(i).field("point"),
+                message: format!(
+                    "fluid '{}' has particles {:.4e} m behind wall '{}'; move the body or the wall",
+                    spec.name, -worst, w.name
+                ),
+            });
+        }
+    }
+    let rho0 = material.density_kg_m3;
+    let count = lattice.positions.len();
+    // Masses match the initial uniform pressure's density; the hydrostatic part varies with
+    // depth and is carried by the density alone (a weakly compressible column differs from
+    // rho0 by under 1%).
+    let mass = material.eos.density_at(rho0, spec.pressure) * lattice.volume_m3 / count as f64;
+    let spacing = lattice.spacing_m.max_element();
+    let h0 = sph.params.smoothing_ratio * spacing;
+    let gravity = DVec3::from(scene.gravity);
+    // Hydrostatic start: pressure from the depth below the top along -g.
+    let depth_of = |p: DVec3| -> f64 {
+        if !spec.hydrostatic || gravity == DVec3::ZERO {
+            return 0.0;
+        }
+        let up = -gravity.normalize();
+        let top = lattice
+            .positions
+            .iter()
+            .map(|q| q.dot(up))
+            .fold(f64::NEG_INFINITY, f64::max)
+            + 0.5 * spacing;
+        top - p.dot(up)
+    };
+    let velocity = DVec3::from(spec.velocity);
+    let body_id = BodyId(b as u16);
+    let body_entity = world.spawn(body_id).id();
+    let base = sph.particle_count() as u32;
+    let fluid_index = sph.fluids.len() as u16;
+    let variable = sph.params.variable_smoothing;
+    let entities: Vec<Entity> = world
+        .spawn_batch(lattice.positions.iter().enumerate().map(|(i, p)| {
+            let pressure = spec.pressure + rho0 * gravity.length() * depth_of(*p);
+            let rho = if pressure != 0.0 {
+                material.eos.density_at(rho0, pressure)
+            } else {
+                rho0
+            };
+            let h = if variable {
+                kerf_systems::sph::workspace::variable_smoothing_length(h0, rho0, rho)
+            } else {
+                h0
+            };
+            (
+                (
+                    SphParticle,
+                    ParticleSlot(base + i as u32),
+                    body_id,
+                    Position(*p),
+                    Velocity(velocity),
+                    Mass(mass),
+                ),
+                (
+                    Density(rho),
+                    Pressure(material.pressure(rho)),
+                    SmoothingLength(h),
+                    Acceleration::default(),
+                    DensityRate::default(),
+                    DissipatedEnergy::default(),
+                    ViscosityAlpha(sph.params.alpha),
+                ),
+            )
+        }))
+        .collect();
+    let range = base..base + count as u32;
+    sph.particle_entity.extend(&entities);
+    sph.particle_fluid
+        .extend(std::iter::repeat_n(fluid_index, count));
+    sph.fluid_of_body[b] = Some(fluid_index);
+    sph.fluids.push(FluidInfo {
+        name: spec.name.clone(),
+        body: body_id,
+        entity: body_entity,
+        material,
+        spacing_m: spacing,
+        h0_m: h0,
+        particles: range.clone(),
+    });
+    let total_mass = mass * count as f64;
+    world.entity_mut(body_entity).insert((
+        Body {
+            id: body_id,
+            name: spec.name.clone(),
+            nodes: 0..0,
+            elements: 0..0,
+            particles: range,
+        },
+        BodySummary {
+            mass_kg: total_mass,
+            kinetic_energy_j: 0.5 * total_mass * velocity.length_squared(),
+            momentum: total_mass * velocity,
+            ..Default::default()
+        },
+        FluidSummary {
+            particles: count as u64,
+            ..Default::default()
+        },
+    ));
+    Some(BodyReport {
+        name: spec.name.clone(),
+        material: spec.material.clone(),
+        nodes: 0,
+        elements: 0,
+        mass_kg: total_mass,
+        quality: MeshQuality::default(),
+        constrained_nodes: 0,
+        wave_speed_m_s: material.reference_sound_speed(),
+        fluid: Some(FluidReport {
+            particles: count,
+            spacing_m: lattice.spacing_m.to_array(),
+            smoothing_length_m: h0,
+            lattice_neighbours: lattice_neighbours(sph.params.smoothing_ratio),
+            volume_m3: lattice.volume_m3,
+            // Acoustic limit of the initial state: courant h / (c + |v|).
+            initial_dt_s: sph.params.courant * h0
+                / (material.reference_sound_speed() + velocity.length()),
+        }),
+    })
 }

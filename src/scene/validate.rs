@@ -168,6 +168,58 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
                     }
                 }
             }
+            Material::Fluid {
+                density,
+                eos,
+                viscosity,
+                min_pressure,
+            } => {
+                c.positive(p.field("density"), "density (kg/m^3)", *density);
+                let ep = p.field("eos");
+                match *eos {
+                    FluidEos::MieGruneisen {
+                        sound_speed,
+                        slope,
+                        gruneisen,
+                    } => {
+                        c.positive(
+                            ep.field("sound_speed"),
+                            "bulk sound speed C0 (m/s)",
+                            sound_speed,
+                        );
+                        c.non_negative(ep.field("slope"), "Hugoniot slope S", slope);
+                        if gruneisen != 0.0 {
+                            c.fail(
+                                ep.field("gruneisen"),
+                                format!(
+                                    "SPH fluids use a barotropic EOS (pressure from density alone): the Gruneisen coefficient must be 0, got {gruneisen}"
+                                ),
+                            );
+                        }
+                    }
+                    FluidEos::Tait {
+                        sound_speed,
+                        exponent,
+                    } => {
+                        c.positive(ep.field("sound_speed"), "sound speed c0 (m/s)", sound_speed);
+                        if !(exponent >= 1.0 && exponent.is_finite()) {
+                            c.fail(
+                                ep.field("exponent"),
+                                format!("the Tait exponent must be at least 1, got {exponent}"),
+                            );
+                        }
+                    }
+                }
+                c.non_negative(p.field("viscosity"), "dynamic viscosity (Pa s)", *viscosity);
+                if let Some(pmin) = min_pressure
+                    && !(*pmin <= 0.0 && pmin.is_finite())
+                {
+                    c.fail(
+                        p.field("min_pressure"),
+                        format!("the tension cut-off must be zero or negative (Pa), got {pmin}"),
+                    );
+                }
+            }
         }
     }
 
@@ -178,13 +230,31 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
     let mut names = HashSet::new();
     for (i, body) in scene.bodies.iter().enumerate() {
         let p = root.field("bodies").index(i);
-        let Body::Solid(b) = body;
-        if b.name.trim().is_empty() {
+        if body.name().trim().is_empty() {
             c.fail(p.field("name"), "a body needs a name");
-        } else if !names.insert(b.name.as_str()) {
+        } else if !names.insert(body.name()) {
             c.fail(
                 p.field("name"),
-                format!("two bodies are named '{}'", b.name),
+                format!("two bodies are named '{}'", body.name()),
+            );
+        }
+        let b = match body {
+            Body::Solid(b) => b,
+            Body::Fluid(f) => {
+                check_fluid_body(&mut c, p, f, scene);
+                continue;
+            }
+        };
+        if matches!(
+            scene.materials.get(&b.material),
+            Some(Material::Fluid { .. })
+        ) {
+            c.fail(
+                p.field("material"),
+                format!(
+                    "'{}' is a fluid; a solid body needs a solid material",
+                    b.material
+                ),
             );
         }
         if !scene.materials.contains_key(&b.material) {
@@ -246,11 +316,22 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
     }
 
     let body_exists = |name: &str| scene.bodies.iter().any(|b| b.name() == name);
+    let is_fluid = |name: &str| {
+        scene
+            .bodies
+            .iter()
+            .any(|b| b.name() == name && matches!(b, Body::Fluid(_)))
+    };
 
     for (i, bc) in scene.boundary_conditions.iter().enumerate() {
         let p = root.field("boundary_conditions").index(i);
         if !body_exists(&bc.body) {
             c.fail(p.field("body"), format!("unknown body '{}'", bc.body));
+        } else if is_fluid(&bc.body) {
+            c.fail(
+                p.field("body"),
+                format!("'{}' is a fluid; boundary conditions apply to solid bodies (use walls or periodic axes for fluids)", bc.body),
+            );
         }
         check_region(&mut c, p.field("region"), &bc.region);
         for (axis, dof) in [("x", bc.x), ("y", bc.y), ("z", bc.z)] {
@@ -269,6 +350,14 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
         let p = root.field("loads").index(i);
         if !body_exists(&load.body) {
             c.fail(p.field("body"), format!("unknown body '{}'", load.body));
+        } else if is_fluid(&load.body) {
+            c.fail(
+                p.field("body"),
+                format!(
+                    "'{}' is a fluid; loads apply to solid bodies (use gravity for a body force)",
+                    load.body
+                ),
+            );
         }
         c.finite3(p.field("force"), "force", load.force);
         check_region(&mut c, p.field("region"), &load.region);
@@ -304,7 +393,25 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
                 c.fail(p.field("bodies").index(j), format!("unknown body '{b}'"));
             }
         }
+        // Fluid mirror images are built periodic copies first: walls must be normal to the
+        // periodic axes.
+        if len > 0.0 {
+            for per in &scene.periodic {
+                if (n[per.axis.index()] / len).abs() > 1e-9 {
+                    c.fail(
+                        p.field("normal"),
+                        format!(
+                            "wall normal {:?} has a component along the periodic axis {:?}; walls must be parallel to periodic axes",
+                            w.normal, per.axis
+                        ),
+                    );
+                }
+            }
+        }
     }
+
+    c.finite3(root.field("gravity"), "gravity (m/s^2)", scene.gravity);
+    check_sph(&mut c, scene);
 
     let t = &scene.time;
     let tp = root.field("time");
@@ -510,6 +617,243 @@ fn check_mesh(c: &mut Checker, p: FieldPath, mesh: &Mesh) {
                     );
                 }
             }
+        }
+    }
+}
+
+/// The largest initial kernel support (2h, m) of the scene's fluid bodies.
+fn largest_support(scene: &Scene) -> f64 {
+    scene
+        .bodies
+        .iter()
+        .filter_map(|b| match b {
+            Body::Fluid(f) => Some(2.0 * scene.sph.smoothing_ratio * f.spacing),
+            Body::Solid(_) => None,
+        })
+        .fold(0.0, f64::max)
+}
+
+fn check_sph(c: &mut Checker, scene: &Scene) {
+    let root = FieldPath::root();
+    let has_fluid = scene.bodies.iter().any(|b| matches!(b, Body::Fluid(_)));
+    let s = &scene.sph;
+    let sp = root.field("sph");
+    if !(s.smoothing_ratio >= 1.0 && s.smoothing_ratio <= 3.0) {
+        c.fail(
+            sp.field("smoothing_ratio"),
+            format!(
+                "smoothing ratio h/spacing must lie in [1, 3] (fewer neighbours make SPH sums meaningless, more only cost), got {}",
+                s.smoothing_ratio
+            ),
+        );
+    }
+    if !(s.courant > 0.0 && s.courant <= 1.0) {
+        c.fail(
+            sp.field("courant"),
+            format!("the Courant number must lie in (0, 1], got {}", s.courant),
+        );
+    }
+    let av = sp.field("artificial_viscosity");
+    c.non_negative(
+        av.field("alpha"),
+        "artificial viscosity alpha",
+        s.artificial_viscosity.alpha,
+    );
+    c.non_negative(
+        av.field("beta"),
+        "artificial viscosity beta",
+        s.artificial_viscosity.beta,
+    );
+    if let Some(w) = s.artificial_viscosity.switch {
+        let wp = av.field("switch");
+        if !(w.alpha_min >= 0.0 && w.alpha_min <= s.artificial_viscosity.alpha) {
+            c.fail(
+                wp.field("alpha_min"),
+                format!(
+                    "alpha_min must lie in [0, alpha = {}], got {}",
+                    s.artificial_viscosity.alpha, w.alpha_min
+                ),
+            );
+        }
+        c.positive(
+            wp.field("decay"),
+            "viscosity switch decay constant",
+            w.decay,
+        );
+    }
+    for (name, v) in [
+        ("density_diffusion", s.density_diffusion),
+        ("xsph", s.xsph),
+        ("artificial_stress", s.artificial_stress),
+    ] {
+        if let Some(v) = v
+            && !(v > 0.0 && v <= 1.0)
+        {
+            c.fail(
+                sp.field(name),
+                format!("{name} must lie in (0, 1] (leave it out to switch it off), got {v}"),
+            );
+        }
+    }
+    let support = largest_support(scene);
+    let mut axes = HashSet::new();
+    for (i, per) in scene.periodic.iter().enumerate() {
+        let p = root.field("periodic").index(i);
+        if !has_fluid {
+            c.fail(
+                p.clone(),
+                "periodic axes apply to SPH bodies, and the scene has none",
+            );
+        }
+        if !axes.insert(per.axis.index()) {
+            c.fail(
+                p.field("axis"),
+                format!("axis {:?} is periodic twice", per.axis),
+            );
+        }
+        if !(per.min.is_finite() && per.max.is_finite() && per.max > per.min) {
+            c.fail(
+                p.field("max"),
+                format!("periodic max {} must exceed min {}", per.max, per.min),
+            );
+        } else if per.max - per.min < 2.0 * support {
+            c.fail(
+                p.field("max"),
+                format!(
+                    "the period {:.4e} m is shorter than two kernel supports ({:.4e} m); lengthen it or refine the spacing",
+                    per.max - per.min,
+                    2.0 * support
+                ),
+            );
+        }
+    }
+}
+
+fn check_fluid_body(c: &mut Checker, p: FieldPath, f: &FluidBody, scene: &Scene) {
+    match scene.materials.get(&f.material) {
+        Some(Material::Fluid { .. }) => {}
+        Some(_) => c.fail(
+            p.field("material"),
+            format!(
+                "'{}' is a solid material; a fluid body needs a Fluid material",
+                f.material
+            ),
+        ),
+        None => {
+            let known: Vec<_> = scene.materials.keys().map(|k| format!("'{k}'")).collect();
+            c.fail(
+                p.field("material"),
+                format!(
+                    "unknown material '{}' (defined: {})",
+                    f.material,
+                    if known.is_empty() {
+                        "none".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                ),
+            );
+        }
+    }
+    c.positive(p.field("spacing"), "particle spacing (m)", f.spacing);
+    c.finite3(p.field("velocity"), "velocity", f.velocity);
+    if let Some(fluid) = scene
+        .materials
+        .get(&f.material)
+        .and_then(crate::scene::spawn::build_fluid)
+    {
+        let rho = fluid.eos.density_at(fluid.density_kg_m3, f.pressure);
+        if !(f.pressure.is_finite() && rho.is_finite() && rho > 0.0) {
+            c.fail(
+                p.field("pressure"),
+                format!(
+                    "no density of material '{}' has the initial pressure {:.4e} Pa (its EOS holds no tension that large)",
+                    f.material, f.pressure
+                ),
+            );
+        } else if let Some(min) = fluid.min_pressure_pa.filter(|m| f.pressure < *m) {
+            c.fail(
+                p.field("pressure"),
+                format!(
+                    "the initial pressure {:.4e} Pa is below the material's tension cut-off {:.4e} Pa",
+                    f.pressure, min
+                ),
+            );
+        }
+    }
+    if f.hydrostatic && components(scene.gravity).iter().all(|g| *g == 0.0) {
+        c.fail(
+            p.field("hydrostatic"),
+            "a hydrostatic start needs the scene's gravity",
+        );
+    }
+    let mut seen = HashSet::new();
+    for (i, a) in f.symmetry.iter().enumerate() {
+        let ap = p.field("symmetry").index(i);
+        if !seen.insert(a.index()) {
+            c.fail(ap.clone(), format!("symmetry axis {a:?} is listed twice"));
+        }
+        if scene.periodic.iter().any(|per| per.axis == *a) {
+            c.fail(
+                ap.clone(),
+                format!("axis {a:?} is periodic; it cannot also be a symmetry plane"),
+            );
+        }
+        if let FluidShape::Cylinder { axis, .. } = f.shape {
+            let v = components(axis);
+            let len = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if len > 0.0 && (v[a.index()] / len).abs() > 1e-9 {
+                c.fail(
+                    ap,
+                    format!(
+                        "a symmetry plane normal to {a:?} must contain the cylinder's axis {axis:?}"
+                    ),
+                );
+            }
+        }
+    }
+    let sp = p.field("shape");
+    let volume = match f.shape {
+        FluidShape::Box { min, max } => {
+            c.finite3(sp.field("min"), "box min", min);
+            c.finite3(sp.field("max"), "box max", max);
+            let (lo, hi) = (components(min), components(max));
+            if lo.iter().zip(hi).any(|(a, b)| *a >= b) {
+                c.fail(
+                    sp.field("max"),
+                    format!("box max {max:?} must exceed min {min:?} on every axis"),
+                );
+                return;
+            }
+            (0..3).map(|a| hi[a] - lo[a]).product::<f64>()
+        }
+        FluidShape::Cylinder {
+            base,
+            axis,
+            diameter,
+            length,
+        } => {
+            c.finite3(sp.field("base"), "cylinder base", base);
+            let a = components(axis);
+            let len = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if !(len > 0.0 && len.is_finite()) {
+                c.fail(
+                    sp.field("axis"),
+                    format!("the cylinder axis must be a non-zero vector, got {axis:?}"),
+                );
+            }
+            c.positive(sp.field("diameter"), "diameter (m)", diameter);
+            c.positive(sp.field("length"), "length (m)", length);
+            std::f64::consts::FRAC_PI_4 * diameter * diameter * length
+        }
+    };
+    if f.spacing > 0.0 && volume.is_finite() {
+        let count = volume / (f.spacing * f.spacing * f.spacing);
+        if count > MAX_ELEMENTS_PER_BODY {
+            c.fail(
+                p.field("spacing"),
+                format!("this body would have about {count:.3e} particles (limit {MAX_ELEMENTS_PER_BODY:.0e}); check the spacing"),
+            );
         }
     }
 }

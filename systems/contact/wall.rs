@@ -13,7 +13,8 @@
 //!   energy-conserving (the spring energy is returned), at the price of some penetration.
 //!
 //! Walls are frictionless. Each wall reports its total force, contact node count, and the
-//! begin and end of contact per body as events.
+//! begin and end of contact per body as events. SPH fluids meet walls as mirror planes
+//! ([`crate::sph::boundaries`]); their force is added to the wall's here.
 
 use std::time::Instant;
 
@@ -168,6 +169,7 @@ pub fn rigid_walls(
     mut timings: ResMut<StageTimings>,
     mut nodes: WallNodes,
     bodies: Query<&Body>,
+    fluid: Option<Res<crate::sph::SphWorkspace>>,
 ) {
     let started = Instant::now();
     let dt = clock.dt_s;
@@ -212,6 +214,24 @@ pub fn rigid_walls(
                 let c = &mut wall.contact[body.0 as usize];
                 c.force_n += fn_;
                 ws.contact_force[slot.0 as usize] += f;
+            }
+        }
+    }
+    // Fluids press on walls through their mirror images (computed in KernelSums).
+    if let Some(fluid) = fluid.as_deref() {
+        for (w, wall) in walls.walls.iter_mut().enumerate() {
+            if let Some(f) = fluid.wall_force_n.get(w) {
+                wall.force_n += *f;
+            }
+            for (m, mirror) in fluid.boundaries.mirrors.iter().enumerate() {
+                if mirror.wall == Some(w) {
+                    wall.nodes_in_contact += fluid.wall_particles.get(m).copied().unwrap_or(0);
+                }
+            }
+            if let Some(by_body) = fluid.wall_body_normal_force_n.get(w) {
+                for (c, f) in wall.contact.iter_mut().zip(by_body) {
+                    c.force_n += *f;
+                }
             }
         }
     }

@@ -94,6 +94,8 @@ pub fn elastic(scene: &SceneFile) -> (f64, f64, f64) {
 
 /// The solid body spec `i` of a scene.
 pub fn solid(scene: &SceneFile, i: usize) -> &kerf::scene::schema::SolidBody {
-    let kerf::scene::schema::Body::Solid(b) = &scene.scene.bodies[i];
-    b
+    match &scene.scene.bodies[i] {
+        kerf::scene::schema::Body::Solid(b) => b,
+        kerf::scene::schema::Body::Fluid(f) => panic!("body '{}' is a fluid", f.name),
+    }
 }

@@ -1,0 +1,48 @@
+//! SPH fluids: weakly compressible smoothed particle hydrodynamics with a barotropic EOS.
+//!
+//! One file per method or stage:
+//! - [`kernels`]: the smoothing kernels (quadratic, cubic spline, Wendland C2) and the
+//!   [`kernels::SmoothingKernel`] trait the pair loops are generic over.
+//! - [`eos`]: pressure laws (linear Us-Up Mie-Gruneisen, Tait) and [`eos::FluidMaterial`].
+//! - [`boundaries`]: walls as mirror planes and periodic axes, through ghost particles.
+//! - [`neighbour_grid`]: stage NeighbourGrid, the cell grid (counting sort) and the
+//!   neighbour lists.
+//! - [`kernel_sums`]: stage KernelSums, the continuity and momentum pair sums as plain
+//!   functions on slices.
+//! - [`integrate`]: the particles' part of stage Integrate (leapfrog, same scheme as the FE
+//!   nodes: `v(n+1/2) = v(n-1/2) + a(n) dt`, `x(n+1) = x(n) + v(n+1/2) dt`).
+//! - [`workspace`]: the fluid bodies, method choices, and the dense arrays of one step.
+//! - [`systems`]: the ECS systems of NeighbourGrid and KernelSums.
+//!
+//! The order within a step: at step n the particles have x(n), v(n-1/2) and rho(n-1). The
+//! density pass integrates rho over the previous interval with v(n-1/2) (like the FE stress
+//! update), the EOS gives p(n), the force pass gives a(n), and Integrate moves the
+//! particles. Smoothing lengths follow the density of the previous step (one step of lag,
+//! harmless for a numerical parameter), so the neighbour lists built at the start of the
+//! step serve both passes.
+
+pub mod boundaries;
+pub mod eos;
+pub mod integrate;
+pub mod kernel_sums;
+pub mod kernels;
+pub mod neighbour_grid;
+pub mod systems;
+pub mod workspace;
+
+use bevy_ecs::prelude::*;
+
+pub use eos::{FluidEos, FluidMaterial};
+pub use kernels::{Kernel, SmoothingKernel};
+pub use workspace::{DensityMethod, FluidBody, SphCounters, SphParams, SphWorkspace};
+
+use crate::SimSet;
+
+/// Adds the SPH systems to their stages.
+pub fn add_to_schedule(schedule: &mut Schedule) {
+    schedule.add_systems((
+        systems::neighbour_grid.in_set(SimSet::NeighbourGrid),
+        systems::kernel_sums.in_set(SimSet::KernelSums),
+        integrate::leapfrog.in_set(SimSet::Integrate),
+    ));
+}

@@ -1,0 +1,340 @@
+//! The ECS systems of the SPH stages NeighbourGrid and KernelSums: gather the particle
+//! components, run the plain functions of [`super::neighbour_grid`] and
+//! [`super::kernel_sums`] on the workspace arrays, and write the results back.
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+use super::kernel_sums::{density_pass, force_pass};
+use super::workspace::{DensityMethod, SphWorkspace};
+use crate::SimSet;
+use crate::components::*;
+use crate::parallel::argmin;
+use crate::resources::*;
+
+type GatherQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static ParticleSlot,
+        &'static Position,
+        &'static Velocity,
+        &'static Mass,
+        &'static SmoothingLength,
+        &'static Density,
+        &'static ViscosityAlpha,
+    ),
+    With<SphParticle>,
+>;
+
+/// Stage NeighbourGrid: gathers positions, velocities, masses, smoothing lengths and
+/// densities, builds the boundary ghosts, sorts by cell and builds the neighbour lists.
+pub fn neighbour_grid(
+    mut ws: ResMut<SphWorkspace>,
+    failure: Res<Failure>,
+    mut timings: ResMut<StageTimings>,
+    particles: GatherQuery,
+) {
+    let started = Instant::now();
+    if failure.is_set() {
+        return;
+    }
+    let ws = &mut *ws;
+    let n = ws.particle_count();
+    ws.slot_x.resize(n, DVec3::ZERO);
+    ws.slot_v.resize(n, DVec3::ZERO);
+    ws.slot_m.resize(n, 0.0);
+    ws.slot_h.resize(n, 0.0);
+    ws.slot_rho.resize(n, 0.0);
+    ws.slot_alpha.resize(n, 0.0);
+    for (slot, x, v, m, h, rho, alpha) in particles.iter() {
+        let s = slot.0 as usize;
+        ws.slot_x[s] = x.0;
+        ws.slot_v[s] = v.0;
+        ws.slot_m[s] = m.0;
+        ws.slot_h[s] = h.0;
+        ws.slot_rho[s] = rho.0;
+        ws.slot_alpha[s] = alpha.0;
+    }
+    ws.sort_and_list();
+    timings.add(SimSet::NeighbourGrid, started);
+}
+
+type WriteBackQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static ParticleSlot,
+        &'static mut Density,
+        &'static mut Pressure,
+        &'static mut DensityRate,
+        &'static mut Acceleration,
+        &'static mut ViscosityAlpha,
+    ),
+    With<SphParticle>,
+>;
+
+/// Stage KernelSums: density (continuity or summation), pressure, and the force pass;
+/// writes Density, Pressure, DensityRate and Acceleration (SPH plus gravity), pushes the
+/// SPH time-step limits and updates the fluid summaries.
+#[allow(clippy::too_many_arguments)]
+pub fn kernel_sums(
+    mut ws: ResMut<SphWorkspace>,
+    clock: Res<SimClock>,
+    gravity: Option<Res<Gravity>>,
+    walls: Option<Res<crate::contact::Walls>>,
+    mut failure: ResMut<Failure>,
+    mut limits: ResMut<TimeStepLimits>,
+    mut events: ResMut<EventLog>,
+    mut timings: ResMut<StageTimings>,
+    mut particles: WriteBackQuery,
+    mut summaries: Query<&mut FluidSummary>,
+    mut warned: Local<Vec<bool>>,
+) {
+    let started = Instant::now();
+    if failure.is_set() {
+        return;
+    }
+    let ws = &mut *ws;
+    let g = gravity.map_or(DVec3::ZERO, |g| g.0);
+    let n = ws.particle_count();
+    let params = super::kernel_sums::PairParams {
+        density_dt_s: clock.dt_prev_s,
+        ..ws.pair_params()
+    };
+    let kernel = ws.params.kernel;
+    let wall_chains = ws.wall_chains();
+    crate::with_kernel!(kernel, k => density_pass(k, &ws.sorted, &ws.lists, &params, &wall_chains, &mut ws.density_out));
+    if ws.params.normalize_gradient {
+        if !ws.grad_scale_ready {
+            // First step: the factors of the initial configuration, then the real pass.
+            ws.update_gradient_scale(true);
+            crate::with_kernel!(kernel, k => density_pass(k, &ws.sorted, &ws.lists, &params, &wall_chains, &mut ws.density_out));
+        }
+        ws.update_gradient_scale(false);
+    }
+
+    // Density and pressure of the real particles.
+    let dt_prev = clock.dt_prev_s;
+    let mut bad: Option<usize> = None;
+    for slot in 0..n {
+        let k = ws.rank[slot] as usize;
+        let out = ws.density_out[k];
+        // The SPH continuity rate is a sum over neighbours, not proportional to rho_a: the
+        // update is linear (its density change is exactly what the pressure work of the
+        // force pass assumes). Only where that would halve the density in one step (a
+        // particle flying off into a spray) does it switch to d(ln rho)/dt = rho_dot/rho,
+        // which keeps the density positive.
+        let rho = match ws.params.density {
+            DensityMethod::Continuity => {
+                let rho_old = ws.sorted.rho[k];
+                let linear = rho_old + dt_prev * out.rate;
+                if linear > 0.5 * rho_old {
+                    linear
+                } else {
+                    rho_old * (dt_prev * out.rate / rho_old).exp()
+                }
+            }
+            DensityMethod::Summation => out.sum,
+        };
+        let material = &ws.fluids[ws.particle_fluid[slot] as usize].material;
+        let p = material.pressure(rho);
+        if !(rho > 0.0 && p.is_finite()) && bad.is_none() {
+            bad = Some(slot);
+        }
+        let s = &mut ws.sorted;
+        s.rho[k] = rho;
+        s.p[k] = p;
+        s.c[k] = material.sound_speed(rho);
+        s.p_over_rho2[k] = p / (rho * rho);
+
+        if let Some(alpha_min) = ws.params.alpha_min {
+            s.alpha[k] = super::kernel_sums::viscosity_switch(
+                s.alpha[k],
+                out.rate / rho,
+                alpha_min,
+                ws.params.alpha,
+                ws.params.alpha_decay,
+                s.h[k],
+                s.c[k],
+                dt_prev,
+            );
+        }
+    }
+    if let Some(slot) = bad {
+        let k = ws.rank[slot] as usize;
+        let f = ws.fluid_of_slot(slot);
+        failure.raise(NumericalFailure {
+            kind: FailureKind::NonFinite,
+            step: clock.step,
+            time_s: clock.time_s,
+            entity: Some(ws.particle_entity[slot]),
+            body: Some(f.name.clone()),
+            message: format!(
+                "particle {} of fluid '{}' (slot {slot}) has density {:.4e} kg/m^3 and pressure {:.4e} Pa at {:?} m",
+                ws.particle_entity[slot],
+                f.name,
+                ws.sorted.rho[k],
+                ws.sorted.p[k],
+                ws.sorted.x[k].to_array()
+            ),
+        });
+        return;
+    }
+    ws.refresh_ghosts(g);
+
+    let fluids = ws.fluids.len();
+    ws.chunk_forces = crate::with_kernel!(kernel, k => force_pass(
+        k,
+        &ws.sorted,
+        &ws.lists,
+        &params,
+        &wall_chains,
+        fluids,
+        &mut ws.force_out
+    ));
+    let wall_count = walls.as_ref().map_or(0, |w| w.walls.len());
+    let body_count = ws.fluid_of_body.len();
+    ws.collect_wall_forces(wall_count, body_count);
+
+    // Results by slot, and back to the components.
+    ws.internal_acc.resize(n, DVec3::ZERO);
+    ws.dissipative_acc.resize(n, DVec3::ZERO);
+    ws.heat_rate.resize(n, 0.0);
+    ws.xsph.resize(n, DVec3::ZERO);
+    let mut boundary_power = 0.0;
+    for slot in 0..n {
+        let k = ws.rank[slot] as usize;
+        let o = &ws.force_out[k];
+        ws.internal_acc[slot] = o.acc;
+        ws.dissipative_acc[slot] = o.dissipative_acc;
+        ws.heat_rate[slot] = o.heat_rate;
+        ws.xsph[slot] = o.xsph;
+        boundary_power += o.boundary_power_w;
+    }
+    ws.boundary_power_w = boundary_power;
+    for (slot, mut rho, mut p, mut rate, mut acc, mut alpha) in particles.iter_mut() {
+        let s = slot.0 as usize;
+        let k = ws.rank[s] as usize;
+        alpha.0 = ws.sorted.alpha[k];
+        rho.0 = ws.sorted.rho[k];
+        p.0 = ws.sorted.p[k];
+        rate.0 = ws.density_out[k].rate;
+        acc.0 = ws.internal_acc[s] + g;
+    }
+
+    // Time-step limits: acoustic (with the artificial-viscosity signal speed, Monaghan
+    // 1992), force, and viscous diffusion.
+    let courant = ws.params.courant;
+    let sorted = &ws.sorted;
+    let rank = &ws.rank;
+    let force_out = &ws.force_out;
+    let acoustic = argmin(0..n, |slot| {
+        let k = rank[slot] as usize;
+        courant * sorted.h[k] / (sorted.c[k] + sorted.v[k].length() + force_out[k].mu_max)
+    });
+    let force = argmin(0..n, |slot| {
+        let k = rank[slot] as usize;
+        let a = (force_out[k].acc + g).length();
+        if a > 0.0 {
+            courant * (sorted.h[k] / a).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    });
+    let viscous = argmin(0..n, |slot| {
+        let k = rank[slot] as usize;
+        if sorted.mu[k] > 0.0 {
+            0.125 * sorted.h[k] * sorted.h[k] * sorted.rho[k] / sorted.mu[k]
+        } else {
+            f64::INFINITY
+        }
+    });
+    for (found, source) in [
+        (acoustic, "SPH acoustic limit of particle"),
+        (force, "SPH force limit of particle"),
+        (viscous, "SPH viscous limit of particle"),
+    ] {
+        if let Some((slot, dt)) = found
+            && dt.is_finite()
+        {
+            limits.push(TimeStepLimit {
+                stable_dt_s: dt,
+                source,
+                entity: Some(ws.particle_entity[slot]),
+                body: Some(ws.fluid_of_slot(slot).name.clone()),
+            });
+        }
+    }
+
+    // Summaries.
+    warned.resize(ws.fluids.len(), false);
+    let ratio = ws.params.clumping_distance_ratio;
+    for (i, f) in ws.fluids.iter().enumerate() {
+        let range = f.particles.start as usize..f.particles.end as usize;
+        let count = range.len().max(1) as f64;
+        let mut s = FluidSummary {
+            particles: range.len() as u64,
+            max_pressure_pa: f64::NEG_INFINITY,
+            min_pressure_pa: f64::INFINITY,
+            neighbours_min: u32::MAX,
+            ..Default::default()
+        };
+        let rho0 = f.material.density_kg_m3;
+        let mut clumped = 0usize;
+        let mut neighbours = 0u64;
+        for slot in range.clone() {
+            let k = ws.rank[slot] as usize;
+            let (rho, p, m) = (ws.sorted.rho[k], ws.sorted.p[k], ws.sorted.m[k]);
+            s.max_density_error = s.max_density_error.max((rho / rho0 - 1.0).abs());
+            s.max_pressure_pa = s.max_pressure_pa.max(p);
+            s.min_pressure_pa = s.min_pressure_pa.min(p);
+            let c = ws.lists.of(k).len() as u32;
+            s.neighbours_min = s.neighbours_min.min(c);
+            s.neighbours_max = s.neighbours_max.max(c);
+            neighbours += c as u64;
+            // The local spacing: the initial one, shrunk where the fluid is compressed (an
+            // expanding spray is not a clump).
+            let spacing = f.spacing_m * (rho0 / rho.max(rho0)).cbrt();
+            if ws.density_out[k].nearest_m < ratio * spacing {
+                clumped += 1;
+            }
+            s.compression_energy_j += m * f.material.compression_energy(rho);
+        }
+        s.neighbours_mean = neighbours as f64 / count;
+        s.clumped_fraction = clumped as f64 / count;
+        if range.is_empty() {
+            s.neighbours_min = 0;
+            s.max_pressure_pa = 0.0;
+            s.min_pressure_pa = 0.0;
+        }
+        if s.clumped_fraction > ws.params.clumping_fraction_limit && !warned[i] {
+            warned[i] = true;
+            events.push(
+                SimEvent::new(
+                    &clock,
+                    "tensile_instability_warning",
+                    format!(
+                        "fluid '{}': {:.1}% of the particles have a neighbour closer than {:.2} of their spacing \
+                         (particle clumping, the SPH tensile instability; min pressure {:.3e} Pa). \
+                         Remedies: artificial_stress (Monaghan 2000), or a tension cut-off (min_pressure) where the liquid may cavitate",
+                        f.name,
+                        100.0 * s.clumped_fraction,
+                        ratio,
+                        s.min_pressure_pa
+                    ),
+                )
+                .body(f.name.clone())
+                .value(s.clumped_fraction),
+            );
+        }
+        if let Ok(mut summary) = summaries.get_mut(f.entity) {
+            s.dissipated_energy_j = summary.dissipated_energy_j;
+            s.wall_reflections = summary.wall_reflections;
+            *summary = s;
+        }
+    }
+    timings.add(SimSet::KernelSums, started);
+}

@@ -1,0 +1,396 @@
+//! The SPH workspace: what kerf knows about the fluid bodies, and the dense arrays the
+//! stages gather the particle components into.
+//!
+//! Each step the NeighbourGrid stage copies the particle columns (by [`ParticleSlot`]) into
+//! slot arrays, adds the boundary ghosts, sorts real particles and ghosts together by cell
+//! (counting sort) and gathers every array in that order, so the pair loops read memory in
+//! order; then it builds the neighbour lists. The KernelSums stage runs the pair passes on
+//! the sorted arrays and writes density, pressure and acceleration back to the components.
+//! The ECS stays the source of truth: nothing here survives a step except configuration and
+//! the slot arrays of this step's results that Integrate needs.
+
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+
+use super::boundaries::{FluidBoundaries, Ghost, GhostBuilder};
+use super::eos::FluidMaterial;
+use super::kernel_sums::{ChunkForces, DensityOut, ForceOut, PairParams, ParticleArrays};
+use super::kernels::Kernel;
+use super::neighbour_grid::{CellGrid, NeighbourLists};
+use crate::components::BodyId;
+
+/// How density is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DensityMethod {
+    /// Integrate the continuity equation (works with free surfaces; the default).
+    #[default]
+    Continuity,
+    /// `rho = sum m W` each step (only for flows without free surfaces: particles near a
+    /// surface have too few neighbours and come out too light).
+    Summation,
+}
+
+/// Variable smoothing length: `h = h0 (rho0/rho)^(1/3)` in compression, so the neighbour
+/// count stays about constant as the jet compresses at the stagnation zone; never above
+/// `h0`. Expanding spray would otherwise grow h without bound, and with it the grid's one
+/// cell size: in the jet-on-plate run the spray thins to 1% of rho0, h grew 4.6 times and
+/// the neighbour search took three quarters of the step.
+pub fn variable_smoothing_length(h0_m: f64, rho0: f64, rho: f64) -> f64 {
+    h0_m * (rho0 / rho.max(rho0)).cbrt()
+}
+
+/// The scene's SPH method choices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SphParams {
+    pub kernel: Kernel,
+    /// Initial smoothing length over the initial particle spacing.
+    pub smoothing_ratio: f64,
+    /// `h = h0 (rho0/max(rho, rho0))^(1/3)` each step (keeps the neighbour count as the
+    /// fluid compresses, see [`variable_smoothing_length`]); otherwise h stays h0.
+    pub variable_smoothing: bool,
+    /// Monaghan artificial viscosity (the largest alpha, and beta).
+    pub alpha: f64,
+    pub beta: f64,
+    /// With the viscosity switch: the alpha of smooth flow, and the decay constant
+    /// ([`super::kernel_sums::viscosity_switch`]). `None`: alpha is constant.
+    pub alpha_min: Option<f64>,
+    pub alpha_decay: f64,
+    /// delta-SPH density diffusion coefficient (0: off; 0.1 is the usual value).
+    pub density_diffusion: f64,
+    /// XSPH coefficient (0: off; 0.5 is usual).
+    pub xsph: f64,
+    /// Monaghan artificial stress epsilon (0: off; 0.2 is usual).
+    pub artificial_stress: f64,
+    pub density: DensityMethod,
+    /// Courant number of the acoustic and force time-step limits.
+    pub courant: f64,
+    /// A particle counts as clumped when its nearest neighbour is closer than this fraction
+    /// of its local spacing `(m/rho)^(1/3)`.
+    pub clumping_distance_ratio: f64,
+    /// Fraction of clumped particles above which a tensile-instability warning is raised.
+    pub clumping_fraction_limit: f64,
+    /// Scale kernel gradients by the inverse of their lattice moment (see
+    /// [`super::kernel_sums`]).
+    pub normalize_gradient: bool,
+}
+
+impl Default for SphParams {
+    fn default() -> Self {
+        Self {
+            kernel: Kernel::Quadratic,
+            smoothing_ratio: 1.2,
+            variable_smoothing: true,
+            alpha: 1.0,
+            beta: 2.0,
+            alpha_min: Some(0.05),
+            alpha_decay: 0.2,
+            density_diffusion: 0.0,
+            xsph: 0.0,
+            artificial_stress: 0.0,
+            density: DensityMethod::Continuity,
+            courant: 0.25,
+            clumping_distance_ratio: 0.5,
+            clumping_fraction_limit: 0.02,
+            normalize_gradient: true,
+        }
+    }
+}
+
+/// One fluid body.
+#[derive(Clone, Debug)]
+pub struct FluidBody {
+    pub name: String,
+    pub body: BodyId,
+    /// The body's entity (carries `Body`, `BodySummary`, `FluidSummary`).
+    pub entity: Entity,
+    pub material: FluidMaterial,
+    /// Initial particle spacing (m) and smoothing length (m).
+    pub spacing_m: f64,
+    pub h0_m: f64,
+    /// Slot range of its particles.
+    pub particles: std::ops::Range<u32>,
+}
+
+/// Counters of the last step (for `/stats` and the benchmarks).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SphCounters {
+    pub particles: u64,
+    pub ghosts: u64,
+    /// Neighbours summed over the real particles: the pair interactions of one force
+    /// evaluation, counted as DualSPHysics does.
+    pub pair_interactions: u64,
+    pub cells: u64,
+}
+
+/// The SPH stages' shared state.
+#[derive(Resource, Debug, Default)]
+pub struct SphWorkspace {
+    pub params: SphParams,
+    pub fluids: Vec<FluidBody>,
+    /// Fluid index of each scene body (`None` for solids), by `BodyId`.
+    pub fluid_of_body: Vec<Option<u16>>,
+    pub boundaries: FluidBoundaries,
+    /// By slot.
+    pub particle_entity: Vec<Entity>,
+    pub particle_fluid: Vec<u16>,
+
+    // This step, by slot.
+    pub slot_x: Vec<DVec3>,
+    pub slot_v: Vec<DVec3>,
+    pub slot_m: Vec<f64>,
+    pub slot_h: Vec<f64>,
+    pub slot_rho: Vec<f64>,
+    pub slot_alpha: Vec<f64>,
+    /// Gradient normalization factors from the last density pass (kept between steps).
+    pub slot_grad_scale: Vec<f64>,
+    /// Whether `slot_grad_scale` has been computed (it is from the second step on).
+    pub grad_scale_ready: bool,
+    /// Sorted position of each slot.
+    pub rank: Vec<u32>,
+    /// SPH acceleration (without gravity and user terms), heating rate and XSPH correction.
+    pub internal_acc: Vec<DVec3>,
+    pub dissipative_acc: Vec<DVec3>,
+    pub heat_rate: Vec<f64>,
+    pub xsph: Vec<DVec3>,
+
+    // This step, sorted.
+    pub ghosts: Vec<Ghost>,
+    pub ghost_positions: Vec<DVec3>,
+    pub ghost_builder: GhostBuilder,
+    pub grid: CellGrid,
+    pub lists: NeighbourLists,
+    pub sorted: ParticleArrays,
+    pub density_out: Vec<DensityOut>,
+    pub force_out: Vec<ForceOut>,
+    pub chunk_forces: Vec<ChunkForces>,
+
+    /// Force of each wall on the fluid this step (N), by wall index, and per wall the
+    /// normal force by body (positive: pushing the fluid away).
+    pub wall_force_n: Vec<DVec3>,
+    pub wall_body_normal_force_n: Vec<Vec<f64>>,
+    /// Particles with a wall ghost this step, per wall.
+    pub wall_particles: Vec<u32>,
+    /// Power of the wall images on the fluid this step (W).
+    pub boundary_power_w: f64,
+    pub counters: SphCounters,
+}
+
+impl SphWorkspace {
+    pub fn particle_count(&self) -> usize {
+        self.particle_entity.len()
+    }
+
+    pub fn fluid_of_slot(&self, slot: usize) -> &FluidBody {
+        &self.fluids[self.particle_fluid[slot] as usize]
+    }
+
+    /// The method constants of the pair passes.
+    pub fn pair_params(&self) -> PairParams {
+        let p = &self.params;
+        PairParams {
+            alpha: p.alpha,
+            beta: p.beta,
+            delta: p.density_diffusion,
+            delta_sound_speed_m_s: self
+                .fluids
+                .iter()
+                .map(|f| f.material.reference_sound_speed())
+                .fold(0.0, f64::max),
+            artificial_stress: p.artificial_stress,
+            spacing_over_h: 1.0 / p.smoothing_ratio,
+            xsph: p.xsph,
+            viscous: self.fluids.iter().any(|f| f.material.viscosity_pa_s > 0.0),
+            summation: p.density == DensityMethod::Summation,
+            density_dt_s: 0.0,
+        }
+    }
+
+    /// Builds ghosts, sorts everything by cell and builds the neighbour lists, from the slot
+    /// arrays `slot_x, slot_v, slot_m, slot_h, slot_rho` (filled by the caller).
+    pub fn sort_and_list(&mut self) {
+        let n = self.particle_count();
+        self.slot_grad_scale.resize(n, 1.0);
+        let h_max = self.slot_h.iter().cloned().fold(0.0, f64::max);
+        let support = 2.0 * h_max;
+        let fluid_body: Vec<u16> = self.fluids.iter().map(|f| f.body.0).collect();
+        let particle_fluid = &self.particle_fluid;
+        self.ghost_builder.build(
+            &self.boundaries,
+            &self.slot_x,
+            |slot| fluid_body[particle_fluid[slot] as usize],
+            support,
+            &mut self.ghosts,
+            &mut self.ghost_positions,
+        );
+        // Real particles then ghosts, sorted together.
+        let mut all = std::mem::take(&mut self.ghost_positions);
+        let ng = all.len();
+        all.splice(0..0, self.slot_x.iter().copied());
+        self.grid.rebuild(&all, support);
+        all.drain(0..n);
+        self.ghost_positions = all;
+
+        let total = n + ng;
+        self.sorted.resize(total);
+        self.rank.resize(n, 0);
+        let mut ghost_rank = vec![0u32; ng];
+        for (k, &e) in self.grid.order.iter().enumerate() {
+            let e = e as usize;
+            if e < n {
+                self.rank[e] = k as u32;
+            } else {
+                ghost_rank[e - n] = k as u32;
+            }
+        }
+        let s = &mut self.sorted;
+        for slot in 0..n {
+            let k = self.rank[slot] as usize;
+            let f = &self.fluids[self.particle_fluid[slot] as usize];
+            s.x[k] = self.slot_x[slot];
+            s.v[k] = self.slot_v[slot];
+            s.m[k] = self.slot_m[slot];
+            s.h[k] = self.slot_h[slot];
+            s.rho[k] = self.slot_rho[slot];
+            s.mu[k] = f.material.viscosity_pa_s;
+            s.grad_scale[k] = self.slot_grad_scale[slot];
+            s.alpha[k] = self.slot_alpha[slot];
+            s.chain[k] = 0;
+            s.fluid[k] = self.particle_fluid[slot];
+            s.source[k] = k as u32;
+        }
+        for (g, ghost) in self.ghosts.iter().enumerate() {
+            let k = ghost_rank[g] as usize;
+            let src = ghost.source as usize;
+            let chain = &self.ghost_builder.chains[ghost.chain as usize];
+            s.x[k] = self.ghost_positions[g];
+            s.v[k] = chain.velocity.apply(self.slot_v[src]);
+            s.m[k] = self.slot_m[src];
+            s.h[k] = self.slot_h[src];
+            s.rho[k] = self.slot_rho[src];
+            s.mu[k] = self.fluids[self.particle_fluid[src] as usize]
+                .material
+                .viscosity_pa_s;
+            s.grad_scale[k] = self.slot_grad_scale[src];
+            s.alpha[k] = self.slot_alpha[src];
+            s.chain[k] = ghost.chain;
+            s.fluid[k] = self.particle_fluid[src];
+            s.source[k] = self.rank[src];
+        }
+        self.wall_particles.clear();
+        self.wall_particles.resize(self.boundaries.mirrors.len(), 0);
+        for g in &self.ghosts {
+            let mask = self.ghost_builder.chains[g.chain as usize].mirror_mask;
+            if mask.count_ones() == 1 {
+                self.wall_particles[mask.trailing_zeros() as usize] += 1;
+            }
+        }
+        let chain = &self.sorted.chain;
+        self.lists
+            .build(&self.grid, &self.sorted.x, &self.sorted.h, |k| {
+                chain[k] == 0
+            });
+        self.counters = SphCounters {
+            particles: n as u64,
+            ghosts: ng as u64,
+            pair_interactions: self.lists.pair_count(),
+            cells: self.grid.cell_count() as u64,
+        };
+    }
+
+    /// Copies density, pressure and sound speed of the real particles to their ghosts,
+    /// with the hydrostatic increment of the body force `gravity` for wall images.
+    pub fn refresh_ghosts(&mut self, gravity: DVec3) {
+        let s = &mut self.sorted;
+        for k in 0..s.len() {
+            let c = s.chain[k];
+            if c == 0 {
+                continue;
+            }
+            let src = s.source[k] as usize;
+            let chain = &self.ghost_builder.chains[c as usize];
+            let (mut rho, mut p) = (s.rho[src], s.p[src]);
+            if gravity != DVec3::ZERO && !chain.is_periodic_only() {
+                let dx = s.x[k] - (s.x[src] + chain.periodic_shift);
+                let dp = rho * gravity.dot(dx);
+                p += dp;
+                rho += dp / (s.c[src] * s.c[src]);
+            }
+            s.rho[k] = rho;
+            s.p[k] = p;
+            s.c[k] = s.c[src];
+            s.alpha[k] = s.alpha[src];
+            s.p_over_rho2[k] = p / (rho * rho);
+        }
+    }
+
+    /// Sets the gradient normalization factors from the density pass just run: by slot for
+    /// the next step, and (`now`) in the sorted arrays for this one.
+    pub fn update_gradient_scale(&mut self, now: bool) {
+        let n = self.particle_count();
+        for slot in 0..n {
+            let k = self.rank[slot] as usize;
+            self.slot_grad_scale[slot] =
+                super::kernel_sums::gradient_scale(self.density_out[k].gradient_moment);
+        }
+        self.grad_scale_ready = true;
+        if now {
+            let s = &mut self.sorted;
+            for k in 0..s.len() {
+                let src = s.source[k] as usize;
+                let slot = self.grid.order[src] as usize;
+                s.grad_scale[k] = self.slot_grad_scale[slot];
+            }
+        }
+    }
+
+    /// Whether each ghost chain images a wall.
+    pub fn wall_chains(&self) -> Vec<bool> {
+        self.ghost_builder
+            .chains
+            .iter()
+            .map(|c| c.mirror_mask != 0)
+            .collect()
+    }
+
+    /// Sums the chunks' ghost forces into the force of each wall on the fluid: each chain's
+    /// force on the particles, projected on the normal of every wall it mirrors in (a corner
+    /// image pushes on both walls); a single-wall image also gives the wall its tangential
+    /// (viscous) part. Per body, the normal components.
+    pub fn collect_wall_forces(&mut self, walls: usize, bodies: usize) {
+        self.wall_force_n.clear();
+        self.wall_force_n.resize(walls, DVec3::ZERO);
+        self.wall_body_normal_force_n.resize(walls, Vec::new());
+        for w in self.wall_body_normal_force_n.iter_mut() {
+            w.clear();
+            w.resize(bodies, 0.0);
+        }
+        let chains = self.ghost_builder.chains.len();
+        let mut by_chain = vec![DVec3::ZERO; chains * self.fluids.len()];
+        for c in &self.chunk_forces {
+            for (i, f) in c.by_chain.iter().enumerate() {
+                by_chain[i] += *f;
+            }
+        }
+        for (i, f) in by_chain.iter().enumerate() {
+            let (fluid, chain) = (i / chains, &self.ghost_builder.chains[i % chains]);
+            if chain.mirror_mask == 0 || *f == DVec3::ZERO {
+                continue;
+            }
+            let body = self.fluids[fluid].body.0 as usize;
+            let single = chain.mirror_mask.count_ones() == 1;
+            for (m, mirror) in self.boundaries.mirrors.iter().enumerate() {
+                if chain.mirror_mask & (1 << m) == 0 {
+                    continue;
+                }
+                let Some(wall) = mirror.wall else {
+                    continue;
+                };
+                let normal = f.dot(mirror.normal);
+                self.wall_force_n[wall] += if single { *f } else { normal * mirror.normal };
+                if body < bodies {
+                    self.wall_body_normal_force_n[wall][body] += normal;
+                }
+            }
+        }
+    }
+}
