@@ -103,3 +103,69 @@ fn gathering_by_slot_gives_the_same_bits_as_the_column_path() {
     assert!(direct.1 == gathered.1, "element stresses differ");
     assert_eq!(direct.2, gathered.2);
 }
+
+/// Particle slot, position and velocity bits and the total energy bits after an SPH run.
+fn sph_state(threads: usize) -> (Vec<(u32, [u64; 6])>, u64) {
+    // The tensile block while it clumps (any difference in summation order would grow),
+    // 20^3 particles: enough for the pair loops to split over both threads.
+    let scene = load_scene(
+        "validation/tensile_instability.ron",
+        &[
+            ("end_time: 0.03", "end_time: 0.011"),
+            ("max: (0.012, 0.012, 0.012)", "max: (0.02, 0.02, 0.02)"),
+            (
+                "(axis: X, min: 0.0, max: 0.012)",
+                "(axis: X, min: 0.0, max: 0.02)",
+            ),
+            (
+                "(axis: Y, min: 0.0, max: 0.012)",
+                "(axis: Y, min: 0.0, max: 0.02)",
+            ),
+            (
+                "(axis: Z, min: 0.0, max: 0.012)",
+                "(axis: Z, min: 0.0, max: 0.02)",
+            ),
+        ],
+    );
+    let mut sim = Simulation::with_options(
+        scene,
+        SimOptions {
+            threads: Some(threads),
+            output: OutputTarget::Disabled,
+        },
+    )
+    .unwrap();
+    let results = sim.run(|_| {}).unwrap();
+    assert_eq!(results.status, "completed", "{}", results.reason);
+    let world = sim.world_mut();
+    let mut particles: Vec<(u32, [u64; 6])> = world
+        .query::<(&ParticleSlot, &Position, &Velocity)>()
+        .iter(world)
+        .map(|(s, x, v)| {
+            (
+                s.0,
+                [
+                    x.0.x.to_bits(),
+                    x.0.y.to_bits(),
+                    x.0.z.to_bits(),
+                    v.0.x.to_bits(),
+                    v.0.y.to_bits(),
+                    v.0.z.to_bits(),
+                ],
+            )
+        })
+        .collect();
+    particles.sort_by_key(|p| p.0);
+    (particles, results.total_energy_j.to_bits())
+}
+
+#[test]
+fn sph_one_and_two_threads_give_identical_bits() {
+    let (a, ea) = sph_state(1);
+    let (b, eb) = sph_state(2);
+    assert_eq!(a.len(), 8000);
+    assert!(
+        a == b && ea == eb,
+        "SPH results differ between 1 and 2 threads"
+    );
+}
