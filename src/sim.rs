@@ -143,6 +143,9 @@ impl Simulation {
         if world.contains_resource::<Walls>() {
             kerf_systems::contact::wall::add_to_schedule(&mut schedule);
         }
+        if world.contains_resource::<kerf_systems::contact::BodyContact>() {
+            kerf_systems::contact::bodies::add_to_schedule(&mut schedule);
+        }
         if world.resource::<SolidWorkspace>().bodies.iter().any(|b| {
             let e = b.erosion;
             (e.damage

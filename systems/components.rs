@@ -12,7 +12,7 @@ use glam::DVec3;
 use crate::math::SymTensor;
 
 /// Index of a body in the scene (the order of `bodies` in the scene file).
-#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Component, Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub struct BodyId(pub u16);
 
 /// A body: one entity per scene body, holding its name and bookkeeping.

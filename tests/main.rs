@@ -3,6 +3,7 @@
 
 mod cli;
 mod common;
+mod contact;
 mod determinism;
 mod failure_modes;
 mod fluids;

@@ -83,9 +83,22 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
             w.name, w.point, w.normal
         );
     }
+    let fluid_dt = sim
+        .body_reports()
+        .iter()
+        .filter_map(|b| b.fluid.as_ref().map(|f| (f.initial_dt_s, b.name.clone())))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
     match sim.initial_stable_time_step() {
         Some((dt, entity, body)) => {
-            let used = time.fixed_dt.unwrap_or(time.safety_factor * dt);
+            if let Some((fdt, fluid)) = &fluid_dt {
+                println!(
+                    "SPH acoustic limit {fdt:.4e} s (fluid '{fluid}', initial state): the run takes the smaller step"
+                );
+            }
+            let used = time
+                .fixed_dt
+                .unwrap_or(time.safety_factor * dt)
+                .min(fluid_dt.as_ref().map_or(f64::INFINITY, |f| f.0));
             println!(
                 "time step: stable {:.4e} s (element {entity} of '{body}'), used {:.4e} s{}",
                 dt,
@@ -117,23 +130,16 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
                 }
             );
         }
-        None => {
-            let fluid_dt = sim
-                .body_reports()
-                .iter()
-                .filter_map(|b| b.fluid.as_ref().map(|f| (f.initial_dt_s, &b.name)))
-                .min_by(|a, b| a.0.total_cmp(&b.0));
-            match (fluid_dt, time.fixed_dt) {
-                (_, Some(dt)) => println!("time step: fixed {dt:.4e} s"),
-                (Some((dt, body)), None) => println!(
-                    "time step: SPH acoustic limit {dt:.4e} s (fluid '{body}', initial state; shocks shorten it), \
+        None => match (fluid_dt, time.fixed_dt) {
+            (_, Some(dt)) => println!("time step: fixed {dt:.4e} s"),
+            (Some((dt, body)), None) => println!(
+                "time step: SPH acoustic limit {dt:.4e} s (fluid '{body}', initial state; shocks shorten it), \
                      end time {:.4e} s: at least {} steps",
-                    time.end_time,
-                    thousands((time.end_time / dt).ceil() as usize)
-                ),
-                (None, None) => println!("time step: no deformable bodies"),
-            }
-        }
+                time.end_time,
+                thousands((time.end_time / dt).ceil() as usize)
+            ),
+            (None, None) => println!("time step: no deformable bodies"),
+        },
     }
     println!("memory: about {} resident", bytes(sim.memory_estimate()));
     let report = sim.schedule_report()?;

@@ -62,6 +62,9 @@ pub struct StatsRecord {
     /// SPH figures per fluid body (absent in runs without fluids).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub fluids: Vec<FluidStats>,
+    /// Contact per pair of bodies that has touched (absent without body contact).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<ContactStats>,
     /// Seconds spent in kerf's systems per stage this step, in stage order.
     pub stage_time_s: Vec<f64>,
     /// Wall-clock seconds since the run started.
@@ -142,6 +145,30 @@ pub struct WallStats {
     pub nodes_in_contact: u32,
     #[serde(deserialize_with = "lenient::number")]
     pub max_penetration_m: f64,
+}
+
+/// Contact between two bodies in one step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactStats {
+    pub first: String,
+    pub second: String,
+    /// Force on `first` from `second` (N).
+    #[serde(deserialize_with = "lenient::vec3")]
+    pub force_on_first_n: [f64; 3],
+    /// Sums of the normal and friction force magnitudes (N).
+    #[serde(deserialize_with = "lenient::number")]
+    pub normal_force_n: f64,
+    #[serde(deserialize_with = "lenient::number")]
+    pub friction_force_n: f64,
+    /// Nodes and particles in contact.
+    pub contacts: u32,
+    #[serde(deserialize_with = "lenient::number")]
+    pub max_penetration_m: f64,
+    /// Penalty energy stored (J).
+    #[serde(deserialize_with = "lenient::number")]
+    pub stored_energy_j: f64,
+    /// Surface points found passed through the other body so far.
+    pub pass_throughs: u64,
 }
 
 /// `/events` (schema `kerf.Event`).

@@ -87,6 +87,7 @@ pub fn stats_record(
     bodies: &[(&Body, &BodySummary)],
     fluids: &[(&Body, &BodySummary, &FluidSummary)],
     counters: Option<&SphCounters>,
+    contacts: Option<&kerf_systems::contact::BodyContact>,
     started: Instant,
 ) -> StatsRecord {
     let governing = limits.governing.as_ref();
@@ -150,6 +151,24 @@ pub fn stats_record(
                     .collect()
             })
             .unwrap_or_default(),
+        contacts: contacts
+            .map(|c| {
+                c.pairs
+                    .iter()
+                    .map(|p| ContactStats {
+                        first: p.names.0.clone(),
+                        second: p.names.1.clone(),
+                        force_on_first_n: p.force_on_first_n.to_array(),
+                        normal_force_n: p.normal_force_n,
+                        friction_force_n: p.friction_force_n,
+                        contacts: p.contacts,
+                        max_penetration_m: p.max_penetration_m,
+                        stored_energy_j: p.stored_energy_j,
+                        pass_throughs: p.pass_throughs,
+                    })
+                    .collect()
+            })
+            .unwrap_or_default(),
         fluids: fluids
             .iter()
             .map(|(b, s, f)| FluidStats {
@@ -190,6 +209,7 @@ pub fn record_stats_and_events(
     bodies: Query<(&Body, &BodySummary)>,
     fluids: Query<(&Body, &BodySummary, &FluidSummary)>,
     sph: Option<Res<SphWorkspace>>,
+    contacts: Option<Res<kerf_systems::contact::BodyContact>>,
 ) {
     // The first steps are left out, as the energy check leaves them: a velocity imposed at
     // the start dominates energies that are still tiny.
@@ -227,6 +247,7 @@ pub fn record_stats_and_events(
             &list,
             &fluid_list,
             sph.as_deref().map(|s| &s.counters),
+            contacts.as_deref(),
             tracker.started,
         );
         if recorder.wants(Channel::Stats) {

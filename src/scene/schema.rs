@@ -41,6 +41,9 @@ pub struct Scene {
     /// SPH method choices (used when the scene has fluid bodies).
     #[serde(default)]
     pub sph: Sph,
+    /// Contact between bodies (used when the scene has a solid and another body).
+    #[serde(default)]
+    pub contact: Contact,
     pub time: Time,
     #[serde(default)]
     pub output: Output,
@@ -226,6 +229,35 @@ pub struct FluidBody {
     /// free-slip mirror: a symmetry plane. A quarter jet with `[X, Z]` costs a quarter.
     #[serde(default)]
     pub symmetry: Vec<Axis>,
+}
+
+/// Contact between bodies: every FE body's surface nodes against the other FE bodies'
+/// faces (both ways), and SPH particles against FE faces. Penalty normal force, Coulomb
+/// friction between solids (water-solid contact is frictionless).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    /// Coulomb friction coefficient between solids (default 0; the reference model uses 0.1).
+    #[serde(default)]
+    pub friction: f64,
+    /// Penalty scale `s` of the stiffness `k = s mu / dt^2` (`mu` the reduced mass of the
+    /// node and the face): the contact pair oscillates at `omega dt = sqrt(s)`. In (0, 4),
+    /// default 1.
+    #[serde(default = "default_penalty_scale")]
+    pub penalty_scale: f64,
+}
+
+fn default_penalty_scale() -> f64 {
+    1.0
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Self {
+            friction: 0.0,
+            penalty_scale: default_penalty_scale(),
+        }
+    }
 }
 
 /// Shapes an SPH body can fill.

@@ -535,6 +535,22 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     if gravity != DVec3::ZERO {
         world.insert_resource(Gravity(gravity));
     }
+    // Body contact where a solid can meet another body.
+    let solids = scene
+        .bodies
+        .iter()
+        .filter(|b| matches!(b, schema::Body::Solid(_)))
+        .count();
+    if solids >= 1 && scene.bodies.len() >= 2 {
+        world.insert_resource(kerf_systems::contact::BodyContact {
+            params: kerf_systems::contact::ContactParams {
+                friction: scene.contact.friction,
+                penalty_scale: scene.contact.penalty_scale,
+            },
+            pairs: Vec::new(),
+            reference_dt_s: None,
+        });
+    }
     world.insert_resource(ExteriorFaces::of(&ws));
     world.insert_resource(materials);
     world.insert_resource(ws);

@@ -60,6 +60,25 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
     if scene.name.trim().is_empty() {
         c.fail(root.field("name"), "the scene needs a name");
     }
+    let contact = root.field("contact");
+    if !(scene.contact.friction >= 0.0 && scene.contact.friction.is_finite()) {
+        c.fail(
+            contact.field("friction"),
+            format!(
+                "the friction coefficient must be 0 or more, got {}",
+                scene.contact.friction
+            ),
+        );
+    }
+    if !(scene.contact.penalty_scale > 0.0 && scene.contact.penalty_scale < 4.0) {
+        c.fail(
+            contact.field("penalty_scale"),
+            format!(
+                "penalty_scale must lie in (0, 4) (above 4 the contact spring is unstable at the time step), got {}",
+                scene.contact.penalty_scale
+            ),
+        );
+    }
 
     // Materials.
     if scene.materials.is_empty() {

@@ -43,6 +43,9 @@ pub fn add_to_schedule(schedule: &mut Schedule) {
     schedule.add_systems((
         systems::neighbour_grid.in_set(SimSet::NeighbourGrid),
         systems::kernel_sums.in_set(SimSet::KernelSums),
-        integrate::leapfrog.in_set(SimSet::Integrate),
+        // After the nodes' update: both write body summaries (of different bodies).
+        integrate::leapfrog
+            .in_set(SimSet::Integrate)
+            .after(crate::integrate::central_difference),
     ));
 }

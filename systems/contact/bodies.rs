@@ -1,0 +1,585 @@
+//! Contact between bodies: FE nodes against the exterior faces of the other FE bodies (both
+//! ways, so a sharp vertex of either cannot slip through a face of the other), and SPH
+//! particles against FE faces, in stage Contact.
+//!
+//! **Normal force: penalty.** A slave (a surface node, or a particle) behind a master face by
+//! `d` gets `f = k d` along the face normal; the face's four nodes get `-w_i f`, `w_i` the
+//! corner weights of the closest point ([`super::surface::closest_on_quad`]), so every
+//! contact force has its reaction and momentum is conserved exactly. The stiffness follows
+//! LS-DYNA's soft-constraint rule, tied to the masses and the step:
+//! `k = scale * mu / dt0^2`, `mu = m_s m_f / (m_s + m_f)` the reduced mass of the slave and the
+//! face's weighted nodal mass `m_f = sum w_i m_i`, `dt0` the run's first step. The pair then
+//! oscillates at `omega dt0 = sqrt(scale)`, inside the central-difference limit 2 for
+//! `scale < 4`; the default 1 leaves room for the elements' own stiffness. `dt0` is frozen
+//! (as LS-DYNA's SOFT=1 does): a stiffness following the current step grows as the step
+//! shrinks, puts energy into every compressed spring and shrinks the step further (the jet
+//! on a plate ran away this way), and a constant spring is conservative. (A stiffness from the element
+//! bulk modulus, `K A^2 / V`, would exceed the step's limit for the thin elements at a
+//! graded surface; the mass rule cannot.)
+//!
+//! **Friction (solids only):** Coulomb, `|f_t| <= mu_f f_n` against the relative tangential
+//! velocity, capped by the force that stops the relative sliding within the step
+//! (`mu |v_t| / dt`), so it never reverses the slip (a regularised Coulomb law without a
+//! tangential spring). Water-solid contact is frictionless (MODEL.md).
+//!
+//! **Not contact surfaces:** faces on a plane where every node is held normal to it (the
+//! rollers of a symmetry plane, a fixed support): nothing can reach them from outside the
+//! modelled part, and water beside a symmetry plane would otherwise be pushed off it.
+//!
+//! **Particles** meet a face at half their spacing (the particle's own extent): the gap is the
+//! distance to the face less `spacing / 2`.
+//!
+//! **Search:** faces are binned with boxes grown by the penetration depth the contact accepts
+//! plus the largest distance a slave moves in a step, so a node at 638 m/s is found. A slave
+//! is in contact with a face when it is behind it by less than the accepted depth (half the
+//! face's size for nodes, one spacing for particles); a slave that went past that depth
+//! during the step (from in front of the face or from a contact) has passed through: it is
+//! counted, reported once per body pair as a `contact_pass_through_warning` event, and never
+//! silent.
+
+use std::time::Instant;
+
+use bevy_ecs::prelude::*;
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::surface::{ClosestPoint, Face, FaceGrid, closest_on_quad};
+use crate::SimSet;
+use crate::components::*;
+use crate::erosion::ExteriorFaces;
+use crate::resources::*;
+use crate::solid::SolidWorkspace;
+use crate::sph::SphWorkspace;
+
+/// The scene's contact options.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactParams {
+    /// Coulomb coefficient between solids.
+    pub friction: f64,
+    /// Penalty scale `s` of `k = s mu / dt^2`, in (0, 4).
+    pub penalty_scale: f64,
+}
+
+impl Default for ContactParams {
+    fn default() -> Self {
+        Self {
+            friction: 0.0,
+            penalty_scale: 1.0,
+        }
+    }
+}
+
+/// Contact figures of one pair of bodies (`first` < `second` by body id).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PairContact {
+    pub first: BodyId,
+    pub second: BodyId,
+    pub names: (String, String),
+    /// Force on `first` from `second` this step (N).
+    pub force_on_first_n: DVec3,
+    /// Sum of the normal force magnitudes this step (N).
+    pub normal_force_n: f64,
+    /// Sum of the friction force magnitudes this step (N).
+    pub friction_force_n: f64,
+    /// Slaves in contact this step.
+    pub contacts: u32,
+    pub max_penetration_m: f64,
+    /// Penalty energy stored this step (J).
+    pub stored_energy_j: f64,
+    /// First contact: time (s) and point (m).
+    pub first_contact: Option<(f64, DVec3)>,
+    pub pass_throughs: u64,
+}
+
+/// Body-to-body contact: options and per-pair figures.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct BodyContact {
+    pub params: ContactParams,
+    pub pairs: Vec<PairContact>,
+    /// The step the penalty stiffness is tied to (the run's first), once known (s).
+    pub reference_dt_s: Option<f64>,
+}
+
+impl BodyContact {
+    fn pair(&mut self, a: BodyId, b: BodyId, names: &[String]) -> &mut PairContact {
+        let (first, second) = if a.0 <= b.0 { (a, b) } else { (b, a) };
+        let i = match self
+            .pairs
+            .iter()
+            .position(|p| p.first == first && p.second == second)
+        {
+            Some(i) => i,
+            None => {
+                let name = |b: BodyId| names.get(b.0 as usize).cloned().unwrap_or_default();
+                self.pairs.push(PairContact {
+                    first,
+                    second,
+                    names: (name(first), name(second)),
+                    ..Default::default()
+                });
+                self.pairs.len() - 1
+            }
+        };
+        &mut self.pairs[i]
+    }
+}
+
+/// Penalty stiffness `k = scale * mu / dt^2` of a slave of mass `m_s` on a face of weighted
+/// nodal mass `m_f` (see the module docs).
+pub fn penalty_stiffness(scale: f64, m_s: f64, m_f: f64, dt: f64) -> f64 {
+    if m_s <= 0.0 || m_f <= 0.0 || dt <= 0.0 {
+        return 0.0;
+    }
+    scale * (m_s * m_f / (m_s + m_f)) / (dt * dt)
+}
+
+/// Regularised Coulomb friction on the slave: opposite the relative tangential velocity
+/// `v_t`, at most `mu_f f_n` and at most what stops the slip in `dt` for the reduced mass.
+pub fn friction_force(mu_f: f64, f_n: f64, v_t: DVec3, reduced_mass: f64, dt: f64) -> DVec3 {
+    let speed = v_t.length();
+    if mu_f <= 0.0 || f_n <= 0.0 || speed == 0.0 || dt <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let magnitude = (mu_f * f_n).min(reduced_mass * speed / dt);
+    -magnitude * v_t / speed
+}
+
+/// A slave touching a face this step.
+#[derive(Clone, Copy, Debug)]
+struct Hit {
+    face: u32,
+    closest: ClosestPoint,
+    /// Penetration (m, > 0).
+    depth: f64,
+}
+
+/// What the search found for one slave.
+#[derive(Clone, Copy, Debug)]
+enum Found {
+    None,
+    Contact(Hit),
+    PassedThrough { face: u32, depth: f64 },
+}
+
+/// The deepest acceptable contact of `p` (moved from `p_old` this step) on the faces of
+/// bodies other than `own` among `candidates`; `offset` is subtracted from the gap (a
+/// particle's half spacing), `max_depth(face)` the deepest accepted penetration.
+#[allow(clippy::too_many_arguments)]
+fn search(
+    p: DVec3,
+    p_old: DVec3,
+    own: Option<u16>,
+    offset: f64,
+    candidates: &[u32],
+    faces: &[Face],
+    x: &[DVec3],
+    max_depth: impl Fn(usize) -> f64,
+) -> Found {
+    // The nearest point of the other bodies' surfaces decides: behind its face means inside.
+    // (The deepest of the faces behind which the point lies would not do: a node on a
+    // plate's top, beside its side face, is behind the side face's plane.)
+    let mut nearest: Option<(f64, u32, ClosestPoint)> = None;
+    for &f in candidates {
+        let face = &faces[f as usize];
+        if Some(face.body) == own {
+            continue;
+        }
+        let c = closest_on_quad(p, face.nodes.map(|n| x[n as usize]));
+        let d2 = (p - c.point).length_squared();
+        if nearest.as_ref().is_none_or(|(b, ..)| d2 < *b) {
+            nearest = Some((d2, f, c));
+        }
+    }
+    let Some((_, f, mut c)) = nearest else {
+        return Found::None;
+    };
+    // In front of an edge or a corner (the nearest point on the face's boundary), the normal
+    // is the direction from that point: the same for either face of the edge, so a particle
+    // rounding the plate's rim is pushed away from the rim, not along whichever face's normal
+    // the search met first (which put energy into the jet-on-plate run).
+    if !c.inside && c.gap >= 0.0 {
+        let d = p - c.point;
+        let r = d.length();
+        if r > 0.0 {
+            c.normal = d / r;
+            c.gap = r;
+        }
+    }
+    let depth = offset - c.gap;
+    if depth <= 0.0 {
+        return Found::None;
+    }
+    let limit = max_depth(f as usize);
+    if depth < limit {
+        return Found::Contact(Hit {
+            face: f,
+            closest: c,
+            depth,
+        });
+    }
+    // Too deep for a contact: a pass-through if the step started less deep than the
+    // accepted depth (in front of the face, or in contact with it).
+    let depth_before = offset - (p_old - c.point).dot(c.normal);
+    if depth_before < limit && c.inside {
+        Found::PassedThrough { face: f, depth }
+    } else {
+        Found::None
+    }
+}
+
+/// Adds body contact to the Contact stage, before the walls (whose kinematic prediction
+/// then includes the contact forces).
+pub fn add_to_schedule(schedule: &mut Schedule) {
+    schedule.add_systems(
+        body_contact
+            .in_set(SimSet::Contact)
+            .after(crate::loads::apply_gravity)
+            .before(super::wall::rigid_walls),
+    );
+}
+
+type ContactNodes<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static NodeSlot,
+        &'static Position,
+        &'static Velocity,
+        &'static Mass,
+        &'static Constraint,
+        &'static mut Force,
+    ),
+    With<FeNode>,
+>;
+
+type ContactParticles<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static ParticleSlot,
+        &'static Position,
+        &'static Velocity,
+        &'static Mass,
+        &'static mut Acceleration,
+    ),
+    With<SphParticle>,
+>;
+
+/// The Contact-stage system for body-to-body and fluid-to-body contact.
+#[allow(clippy::too_many_arguments)]
+pub fn body_contact(
+    mut contact: ResMut<BodyContact>,
+    clock: Res<SimClock>,
+    mut ws: ResMut<SolidWorkspace>,
+    exterior: Res<ExteriorFaces>,
+    failure: Res<Failure>,
+    sph: Option<Res<SphWorkspace>>,
+    mut events: ResMut<EventLog>,
+    mut timings: ResMut<StageTimings>,
+    mut nodes: ContactNodes,
+    mut particles: ContactParticles,
+    bodies: Query<&Body>,
+) {
+    let started = Instant::now();
+    if failure.is_set() {
+        return;
+    }
+    let (dt, dt_prev) = (clock.dt_s, clock.dt_prev_s);
+    let dt_avg = 0.5 * (dt + dt_prev);
+    let params = contact.params;
+    let dt_ref = *contact.reference_dt_s.get_or_insert(dt);
+    let mut names: Vec<(u16, String)> = bodies.iter().map(|b| (b.id.0, b.name.clone())).collect();
+    names.sort();
+    let names: Vec<String> = names.into_iter().map(|(_, n)| n).collect();
+    // Solid index -> body id.
+    let solid_body: Vec<BodyId> = ws
+        .bodies
+        .iter()
+        .map(|sb| {
+            bodies
+                .iter()
+                .find(|b| b.name == sb.name)
+                .map_or(BodyId(0), |b| b.id)
+        })
+        .collect();
+    for p in contact.pairs.iter_mut() {
+        p.force_on_first_n = DVec3::ZERO;
+        p.normal_force_n = 0.0;
+        p.friction_force_n = 0.0;
+        p.contacts = 0;
+        p.max_penetration_m = 0.0;
+        p.stored_energy_j = 0.0;
+    }
+
+    // Node state by slot.
+    let n = ws.node_count();
+    let (mut x, mut v, mut m) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n], vec![0.0; n]);
+    let mut held = vec![[false; 3]; n];
+    for (slot, pos, vel, mass, constraint, _) in nodes.iter() {
+        let s = slot.0 as usize;
+        x[s] = pos.0;
+        v[s] = vel.0;
+        m[s] = mass.0;
+        held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+    }
+    // Faces of every FE body, tagged with the body id.
+    let mut faces = Vec::new();
+    for (b, list) in exterior.bodies.iter().enumerate() {
+        let id = solid_body.get(b).copied().unwrap_or(BodyId(0));
+        faces.extend(
+            list.iter()
+                .filter(|q| !on_held_plane(q, &x, &held))
+                .map(|q| Face {
+                    nodes: *q,
+                    body: id.0,
+                }),
+        );
+    }
+    if faces.is_empty() {
+        timings.add(SimSet::Contact, started);
+        return;
+    }
+    let face_size: Vec<f64> = faces
+        .iter()
+        .map(|f| {
+            let c = f.nodes.map(|i| x[i as usize]);
+            (c[2] - c[0]).length().max((c[3] - c[1]).length())
+        })
+        .collect();
+    let node_depth = |f: usize| 0.5 * face_size[f];
+
+    // Slaves: the FE bodies' surface nodes (each once), and the particles.
+    let mut surface_nodes: Vec<(u32, u16)> = faces
+        .iter()
+        .flat_map(|f| f.nodes.map(|i| (i, f.body)))
+        .collect();
+    surface_nodes.sort_unstable();
+    surface_nodes.dedup();
+    let particle_data: Vec<(u32, DVec3, DVec3, f64, u16, f64)> = match sph.as_deref() {
+        Some(s) => {
+            let mut p: Vec<_> = particles
+                .iter()
+                .map(|(slot, pos, vel, mass, _)| {
+                    let fluid = s.fluid_of_slot(slot.0 as usize);
+                    (slot.0, pos.0, vel.0, mass.0, fluid.body.0, fluid.spacing_m)
+                })
+                .collect();
+            p.sort_unstable_by_key(|q| q.0);
+            p
+        }
+        None => Vec::new(),
+    };
+    let max_speed = surface_nodes
+        .iter()
+        .map(|(i, _)| v[*i as usize].length())
+        .chain(particle_data.iter().map(|p| p.2.length()))
+        .fold(0.0, f64::max);
+    let particle_depth = particle_data.iter().map(|p| p.5).fold(0.0, f64::max);
+    let reach = 2.0 * max_speed * dt.max(dt_prev);
+    let grid = FaceGrid::build(&faces, &x, |f| node_depth(f).max(particle_depth) + reach);
+
+    let node_found: Vec<Found> = surface_nodes
+        .par_iter()
+        .with_min_len(256)
+        .map(|&(i, body)| {
+            let p = x[i as usize];
+            let p_old = p - dt_prev * v[i as usize];
+            search(
+                p,
+                p_old,
+                Some(body),
+                0.0,
+                grid.candidates(p),
+                &faces,
+                &x,
+                node_depth,
+            )
+        })
+        .collect();
+    let particle_found: Vec<Found> = particle_data
+        .par_iter()
+        .with_min_len(256)
+        .map(|&(_, p, vp, _, _, spacing)| {
+            let p_old = p - dt_prev * vp;
+            search(
+                p,
+                p_old,
+                None,
+                0.5 * spacing,
+                grid.candidates(p),
+                &faces,
+                &x,
+                |_| spacing,
+            )
+        })
+        .collect();
+
+    // Forces, applied in slave order (deterministic for any thread count).
+    let mut node_force = vec![DVec3::ZERO; n];
+    let mut particle_acc: Vec<DVec3> = vec![DVec3::ZERO; particle_data.len()];
+    let mut pass_through_events = Vec::new();
+    let slaves = surface_nodes
+        .iter()
+        .map(|&(i, body)| {
+            (
+                Slave::Node(i),
+                BodyId(body),
+                x[i as usize],
+                v[i as usize],
+                m[i as usize],
+            )
+        })
+        .chain(
+            particle_data
+                .iter()
+                .enumerate()
+                .map(|(k, p)| (Slave::Particle(k), BodyId(p.4), p.1, p.2, p.3)),
+        );
+    for ((slave, body, p, vs, ms), found) in slaves.zip(node_found.iter().chain(&particle_found)) {
+        match *found {
+            Found::None => {}
+            Found::PassedThrough { face, depth } => {
+                let master = BodyId(faces[face as usize].body);
+                let pair = contact.pair(body, master, &names);
+                pair.pass_throughs += 1;
+                if pair.pass_throughs == 1 {
+                    pass_through_events.push((body, master, p, depth));
+                }
+            }
+            Found::Contact(hit) => {
+                let face = &faces[hit.face as usize];
+                let w = hit.closest.weights;
+                let m_f: f64 = (0..4).map(|c| w[c] * m[face.nodes[c] as usize]).sum();
+                let k = penalty_stiffness(params.penalty_scale, ms, m_f, dt_ref);
+                let f_n = k * hit.depth;
+                let normal = hit.closest.normal;
+                let mut f = f_n * normal;
+                let is_node = matches!(slave, Slave::Node(_));
+                let mut f_t = DVec3::ZERO;
+                if is_node && params.friction > 0.0 {
+                    let v_face: DVec3 = (0..4).map(|c| w[c] * v[face.nodes[c] as usize]).sum();
+                    let v_rel = vs - v_face;
+                    let v_t = v_rel - v_rel.dot(normal) * normal;
+                    let mu = ms * m_f / (ms + m_f);
+                    f_t = friction_force(params.friction, f_n, v_t, mu, dt_avg);
+                    f += f_t;
+                }
+                match slave {
+                    Slave::Node(i) => node_force[i as usize] += f,
+                    Slave::Particle(k) => particle_acc[k] += f / ms,
+                }
+                for c in 0..4 {
+                    node_force[face.nodes[c] as usize] -= w[c] * f;
+                }
+                let master = BodyId(face.body);
+                let pair = contact.pair(body, master, &names);
+                pair.force_on_first_n += if body == pair.first { f } else { -f };
+                pair.normal_force_n += f_n;
+                pair.friction_force_n += f_t.length();
+                pair.contacts += 1;
+                pair.max_penetration_m = pair.max_penetration_m.max(hit.depth);
+                pair.stored_energy_j += 0.5 * k * hit.depth * hit.depth;
+                if pair.first_contact.is_none() {
+                    pair.first_contact = Some((clock.time_s, hit.closest.point));
+                    let (a, b) = pair.names.clone();
+                    events.push(
+                        SimEvent::new(
+                            &clock,
+                            "contact_begin",
+                            format!(
+                                "bodies '{a}' and '{b}' first touch at ({:.4e}, {:.4e}, {:.4e}) m",
+                                hit.closest.point.x, hit.closest.point.y, hit.closest.point.z
+                            ),
+                        )
+                        .body(a)
+                        .position(hit.closest.point),
+                    );
+                }
+            }
+        }
+    }
+    for (slave_body, master, p, depth) in pass_through_events {
+        let name = |b: BodyId| names.get(b.0 as usize).cloned().unwrap_or_default();
+        events.push(
+            SimEvent::new(
+                &clock,
+                "contact_pass_through_warning",
+                format!(
+                    "a surface point of '{}' passed through the surface of '{}' this step ({:.3e} m deep at ({:.4e}, {:.4e}, {:.4e}) m): \
+                     the contact is too soft or the step too long; raise contact.penalty_scale or refine",
+                    name(slave_body),
+                    name(master),
+                    depth,
+                    p.x,
+                    p.y,
+                    p.z
+                ),
+            )
+            .body(name(slave_body))
+            .position(p)
+            .value(depth),
+        );
+    }
+
+    for (slot, _, _, _, _, mut force) in nodes.iter_mut() {
+        let s = slot.0 as usize;
+        let f = node_force[s];
+        if f != DVec3::ZERO {
+            force.0 += f;
+            ws.contact_force[s] += f;
+        }
+    }
+    if !particle_data.is_empty() {
+        let index: std::collections::HashMap<u32, usize> = particle_data
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| particle_acc[*k] != DVec3::ZERO)
+            .map(|(k, p)| (p.0, k))
+            .collect();
+        if !index.is_empty() {
+            for (slot, _, _, _, mut acc) in particles.iter_mut() {
+                if let Some(&k) = index.get(&slot.0) {
+                    acc.0 += particle_acc[k];
+                }
+            }
+        }
+    }
+    timings.add(SimSet::Contact, started);
+}
+
+/// Whether the quad lies in a coordinate plane with all four nodes held along its normal.
+fn on_held_plane(q: &[u32; 4], x: &[DVec3], held: &[[bool; 3]]) -> bool {
+    let c = q.map(|i| x[i as usize]);
+    let normal = (c[2] - c[0]).cross(c[3] - c[1]).normalize_or_zero();
+    let axis = normal.abs().max_position();
+    normal.abs()[axis] > 1.0 - 1e-9 && q.iter().all(|i| held[*i as usize][axis])
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Slave {
+    Node(u32),
+    Particle(usize),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn penalty_pair_frequency_is_sqrt_scale_over_dt() {
+        let (ms, mf, dt) = (2.0, 3.0, 1e-3);
+        let k = penalty_stiffness(1.0, ms, mf, dt);
+        let mu = ms * mf / (ms + mf);
+        assert!(((k / mu).sqrt() * dt - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn friction_opposes_slip_and_never_reverses_it() {
+        let v_t = DVec3::new(0.5, 0.0, 0.0);
+        let f = friction_force(0.1, 10.0, v_t, 1.0, 1e-3);
+        assert!((f - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-12);
+        // Slow slip: capped at the force that stops it within the step.
+        let slow = friction_force(0.1, 10.0, DVec3::new(1e-4, 0.0, 0.0), 1.0, 1e-3);
+        assert!((slow.x + 0.1).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,223 @@
+//! Contact surfaces of the FE bodies: their exterior quads (kept current by erosion in
+//! [`crate::erosion::ExteriorFaces`]), the closest point on a quad, and a broad phase on a
+//! uniform grid. Plain functions and data, testable without a World.
+//!
+//! A quad is split into four triangles around its centroid (the centroid standing for the
+//! mean of the four corners), so a warped face is still a closed, continuous surface and the
+//! closest point has barycentric weights on the four corners that sum to one: the weights
+//! that spread a contact force onto the face's nodes (momentum-conserving by construction).
+
+use std::collections::HashMap;
+
+use glam::DVec3;
+
+/// One exterior face: four node slots (counter-clockwise seen from outside), its body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Face {
+    pub nodes: [u32; 4],
+    pub body: u16,
+}
+
+/// The point of a face closest to a query point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosestPoint {
+    pub point: DVec3,
+    /// Weights of the four corners (sum 1, all >= 0).
+    pub weights: [f64; 4],
+    /// Outward unit normal of the triangle the point lies on.
+    pub normal: DVec3,
+    /// Signed distance along `normal` (negative: behind the face, inside the body).
+    pub gap: f64,
+    /// Whether the query point projects inside the triangle (not onto an edge from outside).
+    pub inside: bool,
+}
+
+/// Closest point on triangle `(a, b, c)` to `p` as barycentric weights (Ericson,
+/// "Real-Time Collision Detection", 5.1.5), and whether the projection is interior.
+pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> ([f64; 3], bool) {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ([1.0, 0.0, 0.0], false);
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return ([0.0, 1.0, 0.0], false);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return ([1.0 - v, v, 0.0], false);
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return ([0.0, 0.0, 1.0], false);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return ([1.0 - w, 0.0, w], false);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return ([0.0, 1.0 - w, w], false);
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    ([1.0 - v - w, v, w], true)
+}
+
+/// Closest point of the quad `x` (corners counter-clockwise from outside) to `p`.
+pub fn closest_on_quad(p: DVec3, x: [DVec3; 4]) -> ClosestPoint {
+    let centre = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+    let mut best: Option<(f64, ClosestPoint)> = None;
+    for t in 0..4 {
+        let (i, j) = (t, (t + 1) % 4);
+        let (w, inside) = closest_on_triangle(p, x[i], x[j], centre);
+        let point = w[0] * x[i] + w[1] * x[j] + w[2] * centre;
+        let n = (x[j] - x[i]).cross(centre - x[i]);
+        let normal = n.normalize_or_zero();
+        let d2 = (p - point).length_squared();
+        if best.as_ref().is_none_or(|(b, _)| d2 < *b) {
+            let mut weights = [0.25 * w[2]; 4];
+            weights[i] += w[0];
+            weights[j] += w[1];
+            best = Some((
+                d2,
+                ClosestPoint {
+                    point,
+                    weights,
+                    normal,
+                    gap: (p - point).dot(normal),
+                    inside,
+                },
+            ));
+        }
+    }
+    best.expect("four triangles").1
+}
+
+/// Broad phase: faces binned on a uniform grid by their bounding boxes grown by a margin.
+/// Queries return candidates in face order, so results do not depend on threads.
+#[derive(Clone, Debug, Default)]
+pub struct FaceGrid {
+    cell_m: f64,
+    cells: HashMap<[i64; 3], Vec<u32>>,
+}
+
+impl FaceGrid {
+    /// Bins `faces` (corner positions from `x` by slot), each box grown by `margin(face)`.
+    pub fn build(faces: &[Face], x: &[DVec3], margin: impl Fn(usize) -> f64) -> Self {
+        let boxes: Vec<(DVec3, DVec3)> = faces
+            .iter()
+            .enumerate()
+            .map(|(f, face)| {
+                let (mut lo, mut hi) =
+                    (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+                for n in face.nodes {
+                    lo = lo.min(x[n as usize]);
+                    hi = hi.max(x[n as usize]);
+                }
+                let m = DVec3::splat(margin(f));
+                (lo - m, hi + m)
+            })
+            .collect();
+        // Cells as large as the largest grown face: each face lands in at most 8 cells.
+        let cell_m = boxes
+            .iter()
+            .map(|(lo, hi)| (*hi - *lo).max_element())
+            .fold(0.0, f64::max)
+            .max(1e-12);
+        let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        for (f, (lo, hi)) in boxes.iter().enumerate() {
+            let (a, b) = (Self::cell(*lo, cell_m), Self::cell(*hi, cell_m));
+            for i in a[0]..=b[0] {
+                for j in a[1]..=b[1] {
+                    for k in a[2]..=b[2] {
+                        cells.entry([i, j, k]).or_default().push(f as u32);
+                    }
+                }
+            }
+        }
+        Self { cell_m, cells }
+    }
+
+    fn cell(p: DVec3, cell_m: f64) -> [i64; 3] {
+        let c = (p / cell_m).floor();
+        [c.x as i64, c.y as i64, c.z as i64]
+    }
+
+    /// Faces whose grown box may contain `p`.
+    pub fn candidates(&self, p: DVec3) -> &[u32] {
+        if self.cells.is_empty() {
+            return &[];
+        }
+        self.cells
+            .get(&Self::cell(p, self.cell_m))
+            .map_or(&[], |v| v.as_slice())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit_quad() -> [DVec3; 4] {
+        // Counter-clockwise seen from +z: outward normal +z.
+        [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        ]
+    }
+
+    #[test]
+    fn closest_point_of_a_flat_quad_and_its_weights() {
+        let q = unit_quad();
+        let c = closest_on_quad(DVec3::new(0.3, 0.6, -0.2), q);
+        assert!((c.point - DVec3::new(0.3, 0.6, 0.0)).length() < 1e-14);
+        assert!((c.gap + 0.2).abs() < 1e-14 && c.inside);
+        assert!((c.normal - DVec3::Z).length() < 1e-14);
+        let sum: f64 = c.weights.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-14 && c.weights.iter().all(|w| *w >= 0.0));
+        // The weights reproduce the point (so forces spread with them keep their moment).
+        let back: DVec3 = (0..4).map(|i| c.weights[i] * q[i]).sum();
+        assert!((back - c.point).length() < 1e-14);
+        // Off the edge: clamped to it, not inside.
+        let e = closest_on_quad(DVec3::new(1.5, 0.5, 0.1), q);
+        assert!((e.point - DVec3::new(1.0, 0.5, 0.0)).length() < 1e-14 && !e.inside);
+    }
+
+    #[test]
+    fn grid_candidates_include_every_face_near_a_point() {
+        let x: Vec<DVec3> = (0..11)
+            .flat_map(|i| (0..11).map(move |j| DVec3::new(i as f64, j as f64, 0.0)))
+            .collect();
+        let faces: Vec<Face> = (0..10)
+            .flat_map(|i| (0..10).map(move |j| (i, j)))
+            .map(|(i, j)| Face {
+                nodes: [
+                    i * 11 + j,
+                    (i + 1) * 11 + j,
+                    (i + 1) * 11 + j + 1,
+                    i * 11 + j + 1,
+                ]
+                .map(|n| n as u32),
+                body: 0,
+            })
+            .collect();
+        let grid = FaceGrid::build(&faces, &x, |_| 0.25);
+        let p = DVec3::new(3.9, 5.1, 0.2);
+        let cand = grid.candidates(p);
+        for (f, face) in faces.iter().enumerate() {
+            let c = closest_on_quad(p, face.nodes.map(|n| x[n as usize]));
+            if (c.point - p).length() < 0.25 {
+                assert!(cand.contains(&(f as u32)), "face {f} missing");
+            }
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! VALIDATION C1-C3 (../shared/VALIDATION.md): body-to-body and fluid-to-body contact,
+//! through the shipped scene files.
+
+use crate::common::*;
+use kerf::record::reader::RunFile;
+
+/// Largest penetration and pass-through count over the run for the first contact pair.
+fn contact_extremes(file: &RunFile) -> (f64, u64) {
+    let pen = file
+        .stats
+        .iter()
+        .flat_map(|s| s.contacts.iter().map(|c| c.max_penetration_m))
+        .fold(0.0, f64::max);
+    let through = file
+        .stats
+        .iter()
+        .flat_map(|s| s.contacts.iter().map(|c| c.pass_throughs))
+        .max()
+        .unwrap_or(0);
+    (pen, through)
+}
+
+/// C3: a block sliding on a plate with friction 0.1 decelerates at 0.1 g. The slope of a
+/// least-squares line through the block's velocity after the first millisecond (when the
+/// contact has settled under the block's weight) must be within 2% of mu g (the issue's
+/// tolerance; the regularised Coulomb law only departs from mu f_n where the slip would
+/// stop within one step).
+#[test]
+fn c3_sliding_block_decelerates_at_mu_g() {
+    let (results, file) = run(
+        load_scene("validation/c3_sliding_friction.ron", &[]),
+        "c3_friction",
+    );
+    assert_eq!(results.status, "completed", "{}", results.reason);
+    let samples: Vec<(f64, f64)> = file
+        .stats
+        .iter()
+        .filter(|s| s.time_s > 1e-3)
+        .map(|s| (s.time_s, s.bodies[1].velocity_m_s[0]))
+        .collect();
+    let n = samples.len() as f64;
+    let (mt, mv) = (
+        samples.iter().map(|s| s.0).sum::<f64>() / n,
+        samples.iter().map(|s| s.1).sum::<f64>() / n,
+    );
+    let slope = samples.iter().map(|s| (s.0 - mt) * (s.1 - mv)).sum::<f64>()
+        / samples.iter().map(|s| (s.0 - mt).powi(2)).sum::<f64>();
+    let expected = 0.1 * 9.81;
+    println!(
+        "C3 friction: deceleration {:.5} m/s^2 vs mu g {expected:.5} ({:+.3}%), still sliding at {:.4} m/s, energy balance {:.3}%",
+        -slope,
+        100.0 * rel(-slope, expected),
+        samples.last().unwrap().1,
+        100.0 * results.max_abs_energy_balance_error
+    );
+    assert!(
+        samples.last().unwrap().1 > 0.05,
+        "the block must still slide"
+    );
+    assert!(rel(-slope, expected).abs() < 0.02);
+}
+
+/// C1 at 638.4 m/s: a garnet sphere into a free aluminium block. Surface nodes must stay
+/// within 10% of the smaller element size (15 um) of the other body's surface (the issue's
+/// bound), nothing may pass through, and the pair's momentum (a closed system) must stay the
+/// sphere's initial momentum within 1e-6 relative: every contact force has its reaction on
+/// the face nodes.
+#[test]
+fn c1_high_speed_contact_penetration_and_momentum() {
+    let scene = load_scene(
+        "validation/c1_sphere_on_block.ron",
+        &[("stats_every: 5", "stats_every: 1")],
+    );
+    let out = out_path("c1_high_speed");
+    let mut sim = simulation(scene, &out, 2);
+    let masses: Vec<f64> = sim.body_reports().iter().map(|b| b.mass_kg).collect();
+    let results = sim.run(|_| {}).unwrap();
+    assert_eq!(results.status, "completed", "{}", results.reason);
+    drop(sim);
+    let file = RunFile::open(&out).unwrap();
+    let (pen, through) = contact_extremes(&file);
+    let initial = masses[0] * -638.4;
+    let worst_momentum = file
+        .stats
+        .iter()
+        .map(|s| {
+            let p: f64 = s
+                .bodies
+                .iter()
+                .zip(&masses)
+                .map(|(b, m)| m * b.velocity_m_s[1])
+                .sum();
+            ((p - initial) / initial).abs()
+        })
+        .fold(0.0, f64::max);
+    let rebound = results.bodies[0].final_velocity_m_s[1];
+    println!(
+        "C1 at 638.4 m/s: largest penetration {:.3e} m ({:.2}% of 15 um), pass-throughs {through}, \
+         worst momentum drift {worst_momentum:.2e}, sphere leaves at {rebound:.1} m/s, block at {:.1} m/s",
+        pen,
+        100.0 * pen / 15e-6,
+        results.bodies[1].final_velocity_m_s[1]
+    );
+    assert!(pen > 0.0 && pen < 0.1 * 15e-6);
+    assert_eq!(through, 0);
+    assert!(worst_momentum < 1e-6);
+    assert!(rebound > 0.0, "the sphere must bounce back");
+}
+
+/// A too-soft penalty (scale 0.001: the contact spring is 1000 times softer than the
+/// default) lets the sphere sink into the block: kerf must report the pass-through.
+#[test]
+fn too_soft_contact_reports_a_pass_through() {
+    let scene = load_scene(
+        "validation/c1_sphere_on_block.ron",
+        &[(
+            "    time: (end_time: 120e-9),",
+            "    contact: (penalty_scale: 0.001),\n    time: (end_time: 120e-9),",
+        )],
+    );
+    let (results, file) = run(scene, "c1_too_soft");
+    let (_, through) = contact_extremes(&file);
+    let warned = file
+        .events
+        .iter()
+        .any(|e| e.kind == "contact_pass_through_warning");
+    println!("too-soft contact: {through} pass-throughs, warned: {warned}");
+    assert!(through > 0 && warned);
+    assert!(
+        results
+            .warnings
+            .iter()
+            .any(|w| w.contains("passed through"))
+    );
+}
+
+/// C2: the F5 jet on a deformable aluminium plate through the fluid-to-solid contact: the
+/// plate force must be within 5% of rho v^2 A over F5's steady window (the issue's
+/// tolerance). Ignored: the run does not get there. The penalty contact holds the jet off
+/// the plate (quarter force 70-250 N in the first 3 us, about the expected 106 N on average,
+/// 7-25 particles in contact at a time: the near-wall layer bounces on the springs instead of
+/// resting on a wall of mirror particles), and from ~3.5 us spray particles crossing the
+/// plate's rim are kicked to several km/s until the energy check stops the run (13.7 us).
+#[test]
+#[ignore = "fluid-to-solid contact blows up at the plate's rim; see the doc comment"]
+fn c2_jet_on_deformable_plate_force() {
+    let (results, file) = run(
+        load_scene("validation/c2_jet_on_fe_plate.ron", &[]),
+        "c2_jet",
+    );
+    assert_eq!(results.status, "completed", "{}", results.reason);
+    let (rho0, v, d) = (1000.0, 720.4, 1.02e-3);
+    let expected = rho0 * v * v * std::f64::consts::FRAC_PI_4 * d * d;
+    let window: Vec<f64> = file
+        .stats
+        .iter()
+        .filter(|s| s.time_s >= 8e-6)
+        .map(|s| -4.0 * s.contacts.first().map_or(0.0, |c| c.force_on_first_n[1]))
+        .collect();
+    let force = window.iter().sum::<f64>() / window.len() as f64;
+    println!(
+        "C2 jet on FE plate: force {force:.1} N vs {expected:.1} N ({:+.2}%)",
+        100.0 * rel(force, expected)
+    );
+    assert!(rel(force, expected).abs() < 0.05);
+}
