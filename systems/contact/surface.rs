@@ -125,12 +125,21 @@ impl FaceGrid {
                 (lo - m, hi + m)
             })
             .collect();
-        // Cells as large as the largest grown face: each face lands in at most 8 cells.
-        let cell_m = boxes
+        // Cells as large as the median grown face: a query tests the faces of one cell, so
+        // the few large faces of a graded mesh (binned into several cells each) must not set
+        // the size for all (with the largest face's size the Hertz run spent 60% of its step
+        // in contact).
+        let mut extents: Vec<f64> = boxes
             .iter()
             .map(|(lo, hi)| (*hi - *lo).max_element())
-            .fold(0.0, f64::max)
-            .max(1e-12);
+            .collect();
+        let cell_m = if extents.is_empty() {
+            1.0
+        } else {
+            let mid = extents.len() / 2;
+            *extents.select_nth_unstable_by(mid, f64::total_cmp).1
+        }
+        .max(1e-12);
         let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
         for (f, (lo, hi)) in boxes.iter().enumerate() {
             let (a, b) = (Self::cell(*lo, cell_m), Self::cell(*hi, cell_m));
