@@ -141,6 +141,10 @@ fn too_soft_contact_reports_a_pass_through() {
 /// 7-25 particles in contact at a time: the near-wall layer bounces on the springs instead of
 /// resting on a wall of mirror particles), and from ~3.5 us spray particles crossing the
 /// plate's rim are kicked to several km/s until the energy check stops the run (13.7 us).
+/// With `damping: 0.5` it completes, but the contact still feeds the jet energy (kinetic
+/// 1.59 -> 2.88 J), the force is +4.9% and the stagnation pressure half of F5's (kernel
+/// deficiency: no particles behind the FE face). Water on FE faces needs mirror particles
+/// across the faces, as the rigid walls have.
 #[test]
 #[ignore = "fluid-to-solid contact blows up at the plate's rim; see the doc comment"]
 fn c2_jet_on_deformable_plate_force() {

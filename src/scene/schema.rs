@@ -245,6 +245,10 @@ pub struct Contact {
     /// default 1.
     #[serde(default = "default_penalty_scale")]
     pub penalty_scale: f64,
+    /// Normal viscous damping of each contact as a fraction of the pair's critical damping,
+    /// in [0, 1] (default 0: elastic contact).
+    #[serde(default)]
+    pub damping: f64,
 }
 
 fn default_penalty_scale() -> f64 {
@@ -256,6 +260,7 @@ impl Default for Contact {
         Self {
             friction: 0.0,
             penalty_scale: default_penalty_scale(),
+            damping: 0.0,
         }
     }
 }

@@ -546,6 +546,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
             params: kerf_systems::contact::ContactParams {
                 friction: scene.contact.friction,
                 penalty_scale: scene.contact.penalty_scale,
+                damping: scene.contact.damping,
             },
             pairs: Vec::new(),
             reference_dt_s: None,

@@ -70,6 +70,15 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
             ),
         );
     }
+    if !(0.0..=1.0).contains(&scene.contact.damping) {
+        c.fail(
+            contact.field("damping"),
+            format!(
+                "damping is a fraction of critical damping in [0, 1], got {}",
+                scene.contact.damping
+            ),
+        );
+    }
     if !(scene.contact.penalty_scale > 0.0 && scene.contact.penalty_scale < 4.0) {
         c.fail(
             contact.field("penalty_scale"),

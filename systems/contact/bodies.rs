@@ -58,6 +58,8 @@ pub struct ContactParams {
     pub friction: f64,
     /// Penalty scale `s` of `k = s mu / dt^2`, in (0, 4).
     pub penalty_scale: f64,
+    /// Normal viscous damping as a fraction of the pair's critical damping, in [0, 1].
+    pub damping: f64,
 }
 
 impl Default for ContactParams {
@@ -65,6 +67,7 @@ impl Default for ContactParams {
         Self {
             friction: 0.0,
             penalty_scale: 1.0,
+            damping: 0.0,
         }
     }
 }
@@ -451,17 +454,20 @@ pub fn body_contact(
                 let w = hit.closest.weights;
                 let m_f: f64 = (0..4).map(|c| w[c] * m[face.nodes[c] as usize]).sum();
                 let k = penalty_stiffness(params.penalty_scale, ms, m_f, dt_ref);
-                let f_n = k * hit.depth;
                 let normal = hit.closest.normal;
+                let v_face: DVec3 = (0..4).map(|c| w[c] * v[face.nodes[c] as usize]).sum();
+                let v_rel = vs - v_face;
+                let mu_pair = ms * m_f / (ms + m_f);
+                // Normal viscous damping, a fraction of critical for the pair (LS-DYNA's VDC),
+                // never pulling the slave back in.
+                let damping = 2.0 * params.damping * (k * mu_pair).sqrt();
+                let f_n = (k * hit.depth - damping * v_rel.dot(normal)).max(0.0);
                 let mut f = f_n * normal;
                 let is_node = matches!(slave, Slave::Node(_));
                 let mut f_t = DVec3::ZERO;
                 if is_node && params.friction > 0.0 {
-                    let v_face: DVec3 = (0..4).map(|c| w[c] * v[face.nodes[c] as usize]).sum();
-                    let v_rel = vs - v_face;
                     let v_t = v_rel - v_rel.dot(normal) * normal;
-                    let mu = ms * m_f / (ms + m_f);
-                    f_t = friction_force(params.friction, f_n, v_t, mu, dt_avg);
+                    f_t = friction_force(params.friction, f_n, v_t, mu_pair, dt_avg);
                     f += f_t;
                 }
                 match slave {
