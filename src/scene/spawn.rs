@@ -542,15 +542,13 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
         .filter(|b| matches!(b, schema::Body::Solid(_)))
         .count();
     if solids >= 1 && scene.bodies.len() >= 2 {
-        world.insert_resource(kerf_systems::contact::BodyContact {
-            params: kerf_systems::contact::ContactParams {
+        world.insert_resource(kerf_systems::contact::BodyContact::new(
+            kerf_systems::contact::ContactParams {
                 friction: scene.contact.friction,
                 penalty_scale: scene.contact.penalty_scale,
                 damping: scene.contact.damping,
             },
-            pairs: Vec::new(),
-            reference_dt_s: None,
-        });
+        ));
     }
     world.insert_resource(ExteriorFaces::of(&ws));
     world.insert_resource(materials);

@@ -101,9 +101,26 @@ pub struct BodyContact {
     pub pairs: Vec<PairContact>,
     /// The step the penalty stiffness is tied to (the run's first), once known (s).
     pub reference_dt_s: Option<f64>,
+    /// Contact faces and surface nodes, rebuilt when the exterior faces change (erosion).
+    surface: Option<CachedSurface>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct CachedSurface {
+    version: u64,
+    faces: Vec<Face>,
+    /// (node slot, body id) of every node on a contact face, each once, in slot order.
+    nodes: Vec<(u32, u16)>,
 }
 
 impl BodyContact {
+    pub fn new(params: ContactParams) -> Self {
+        Self {
+            params,
+            ..Default::default()
+        }
+    }
+
     fn pair(&mut self, a: BodyId, b: BodyId, names: &[String]) -> &mut PairContact {
         let (first, second) = if a.0 <= b.0 { (a, b) } else { (b, a) };
         let i = match self
@@ -175,6 +192,7 @@ fn search(
     offset: f64,
     candidates: &[u32],
     faces: &[Face],
+    bounds: &[(DVec3, f64)],
     x: &[DVec3],
     max_depth: impl Fn(usize) -> f64,
 ) -> Found {
@@ -186,6 +204,13 @@ fn search(
         let face = &faces[f as usize];
         if Some(face.body) == own {
             continue;
+        }
+        if let Some((best, ..)) = nearest {
+            let (centre, radius) = bounds[f as usize];
+            let lower = (p - centre).length() - radius;
+            if lower > 0.0 && lower * lower >= best {
+                continue;
+            }
         }
         let c = closest_on_quad(p, face.nodes.map(|n| x[n as usize]));
         let d2 = (p - c.point).length_squared();
@@ -325,20 +350,41 @@ pub fn body_contact(
         m[s] = mass.0;
         held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
     }
-    // Faces of every FE body, tagged with the body id.
-    let mut faces = Vec::new();
-    for (b, list) in exterior.bodies.iter().enumerate() {
-        let id = solid_body.get(b).copied().unwrap_or(BodyId(0));
-        faces.extend(
-            list.iter()
-                .filter(|q| !on_held_plane(q, &x, &held))
-                .map(|q| Face {
-                    nodes: *q,
-                    body: id.0,
-                }),
-        );
+    // Faces of every FE body, tagged with the body id, and their nodes: rebuilt only when
+    // erosion has changed the exterior faces.
+    if contact
+        .surface
+        .as_ref()
+        .is_none_or(|s| s.version != exterior.version)
+    {
+        let mut faces = Vec::new();
+        for (b, list) in exterior.bodies.iter().enumerate() {
+            let id = solid_body.get(b).copied().unwrap_or(BodyId(0));
+            faces.extend(
+                list.iter()
+                    .filter(|q| !on_held_plane(q, &x, &held))
+                    .map(|q| Face {
+                        nodes: *q,
+                        body: id.0,
+                    }),
+            );
+        }
+        let mut nodes: Vec<(u32, u16)> = faces
+            .iter()
+            .flat_map(|f| f.nodes.map(|i| (i, f.body)))
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        contact.surface = Some(CachedSurface {
+            version: exterior.version,
+            faces,
+            nodes,
+        });
     }
+    let surface = contact.surface.take().unwrap_or_default();
+    let (faces, surface_nodes) = (&surface.faces, &surface.nodes);
     if faces.is_empty() {
+        contact.surface = Some(surface);
         timings.add(SimSet::Contact, started);
         return;
     }
@@ -352,12 +398,6 @@ pub fn body_contact(
     let node_depth = |f: usize| 0.5 * face_size[f];
 
     // Slaves: the FE bodies' surface nodes (each once), and the particles.
-    let mut surface_nodes: Vec<(u32, u16)> = faces
-        .iter()
-        .flat_map(|f| f.nodes.map(|i| (i, f.body)))
-        .collect();
-    surface_nodes.sort_unstable();
-    surface_nodes.dedup();
     let particle_data: Vec<(u32, DVec3, DVec3, f64, u16, f64)> = match sph.as_deref() {
         Some(s) => {
             let mut p: Vec<_> = particles
@@ -379,7 +419,8 @@ pub fn body_contact(
         .fold(0.0, f64::max);
     let particle_depth = particle_data.iter().map(|p| p.5).fold(0.0, f64::max);
     let reach = 2.0 * max_speed * dt.max(dt_prev);
-    let grid = FaceGrid::build(&faces, &x, |f| node_depth(f).max(particle_depth) + reach);
+    let grid = FaceGrid::build(faces, &x, |f| node_depth(f).max(particle_depth) + reach);
+    let bounds = super::surface::bounding_spheres(faces, &x);
 
     let node_found: Vec<Found> = surface_nodes
         .par_iter()
@@ -393,7 +434,8 @@ pub fn body_contact(
                 Some(body),
                 0.0,
                 grid.candidates(p),
-                &faces,
+                faces,
+                &bounds,
                 &x,
                 node_depth,
             )
@@ -410,7 +452,8 @@ pub fn body_contact(
                 None,
                 0.5 * spacing,
                 grid.candidates(p),
-                &faces,
+                faces,
+                &bounds,
                 &x,
                 |_| spacing,
             )
@@ -550,6 +593,7 @@ pub fn body_contact(
             }
         }
     }
+    contact.surface = Some(surface);
     timings.add(SimSet::Contact, started);
 }
 

@@ -8,6 +8,7 @@
 //! that spread a contact force onto the face's nodes (momentum-conserving by construction).
 
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use glam::DVec3;
 
@@ -100,12 +101,52 @@ pub fn closest_on_quad(p: DVec3, x: [DVec3; 4]) -> ClosestPoint {
     best.expect("four triangles").1
 }
 
+/// A multiply-rotate hash for cell coordinates (the standard SipHash was 3% of a contact run).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(*b as u64);
+        }
+    }
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+    fn write_i64(&mut self, i: i64) {
+        self.write_u64(i as u64);
+    }
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+}
+
+type CellMap = HashMap<[i64; 3], Vec<u32>, BuildHasherDefault<CellHasher>>;
+
+/// Centre and radius of a sphere around each face: a cheap lower bound on the distance
+/// from a point, to skip faces farther than the nearest found so far.
+pub fn bounding_spheres(faces: &[Face], x: &[DVec3]) -> Vec<(DVec3, f64)> {
+    faces
+        .iter()
+        .map(|f| {
+            let c = f.nodes.map(|n| x[n as usize]);
+            let centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+            let r = c.iter().map(|p| (*p - centre).length()).fold(0.0, f64::max);
+            (centre, r)
+        })
+        .collect()
+}
+
 /// Broad phase: faces binned on a uniform grid by their bounding boxes grown by a margin.
 /// Queries return candidates in face order, so results do not depend on threads.
 #[derive(Clone, Debug, Default)]
 pub struct FaceGrid {
     cell_m: f64,
-    cells: HashMap<[i64; 3], Vec<u32>>,
+    cells: CellMap,
 }
 
 impl FaceGrid {
@@ -140,7 +181,7 @@ impl FaceGrid {
             *extents.select_nth_unstable_by(mid, f64::total_cmp).1
         }
         .max(1e-12);
-        let mut cells: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+        let mut cells = CellMap::default();
         for (f, (lo, hi)) in boxes.iter().enumerate() {
             let (a, b) = (Self::cell(*lo, cell_m), Self::cell(*hi, cell_m));
             for i in a[0]..=b[0] {
