@@ -729,6 +729,26 @@ impl Simulation {
                         .collect()
                 })
                 .unwrap_or_default(),
+            contacts: self
+                .world
+                .get_resource::<kerf_systems::contact::BodyContact>()
+                .map(|c| {
+                    c.pairs
+                        .iter()
+                        .filter_map(|p| {
+                            p.first_contact.map(|(t, x)| ContactResult {
+                                first: p.names.0.clone(),
+                                second: p.names.1.clone(),
+                                first_contact_s: t,
+                                first_contact_point_m: x.to_array(),
+                                last_contact_s: p.last_contact_s,
+                                peak_normal_force_n: p.peak_normal_force_n,
+                                pass_throughs: p.pass_throughs,
+                            })
+                        })
+                        .collect()
+                })
+                .unwrap_or_default(),
             warnings,
             failure: failure.map(|f| FailureRecord {
                 kind: f.kind.as_str().into(),

@@ -103,6 +103,18 @@ fn c1_high_speed_contact_penetration_and_momentum() {
     );
     assert!(pen > 0.0 && pen < 0.1 * 15e-6);
     assert_eq!(through, 0);
+    // First contact in the results: the 5 um gap closed at 638.4 m/s (within a step or two),
+    // on the axis.
+    let first = &results.contacts[0];
+    let expected_first = 5e-6 / 638.4;
+    println!(
+        "first contact {:.4e} s vs gap / v {expected_first:.4e} s at {:?}",
+        first.first_contact_s, first.first_contact_point_m
+    );
+    assert!(rel(first.first_contact_s, expected_first).abs() < 0.05);
+    assert!(
+        first.first_contact_point_m[0].abs() < 1e-6 && first.first_contact_point_m[2].abs() < 1e-6
+    );
     assert!(worst_momentum < 1e-6);
     assert!(rebound > 0.0, "the sphere must bounce back");
 }

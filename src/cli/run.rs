@@ -124,6 +124,26 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
             w.name, w.body, w.peak_normal_force_n
         );
     }
+    for c in &r.contacts {
+        let p = c.first_contact_point_m;
+        println!(
+            "  contact '{}' / '{}': first at {:.4e} s at ({:.4e}, {:.4e}, {:.4e}) m, last {}, peak normal force {:.4e} N{}",
+            c.first,
+            c.second,
+            c.first_contact_s,
+            p[0],
+            p[1],
+            p[2],
+            c.last_contact_s
+                .map_or("-".into(), |t| format!("{t:.4e} s")),
+            c.peak_normal_force_n,
+            if c.pass_throughs > 0 {
+                format!(", {} pass-throughs", c.pass_throughs)
+            } else {
+                String::new()
+            }
+        );
+    }
     for w in &r.warnings {
         println!("  warning: {w}");
     }

@@ -226,6 +226,9 @@ pub struct ResultsRecord {
     pub max_abs_energy_balance_error: f64,
     pub bodies: Vec<BodyResult>,
     pub walls: Vec<WallResult>,
+    /// Body pairs that touched (absent without body contact).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub contacts: Vec<ContactResult>,
     pub warnings: Vec<String>,
     pub failure: Option<FailureRecord>,
 }
@@ -266,6 +269,21 @@ pub struct WallResult {
     pub contact_duration_s: Option<f64>,
     #[serde(deserialize_with = "lenient::number")]
     pub peak_normal_force_n: f64,
+}
+
+/// Contact between two bodies over the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContactResult {
+    pub first: String,
+    pub second: String,
+    #[serde(deserialize_with = "lenient::number")]
+    pub first_contact_s: f64,
+    #[serde(deserialize_with = "lenient::vec3")]
+    pub first_contact_point_m: [f64; 3],
+    pub last_contact_s: Option<f64>,
+    #[serde(deserialize_with = "lenient::number")]
+    pub peak_normal_force_n: f64,
+    pub pass_throughs: u64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

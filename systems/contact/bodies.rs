@@ -91,6 +91,10 @@ pub struct PairContact {
     pub stored_energy_j: f64,
     /// First contact: time (s) and point (m).
     pub first_contact: Option<(f64, DVec3)>,
+    /// Last step with a contact (s).
+    pub last_contact_s: Option<f64>,
+    /// Largest normal force sum of any step (N).
+    pub peak_normal_force_n: f64,
     pub pass_throughs: u64,
 }
 
@@ -592,6 +596,10 @@ pub fn body_contact(
                 }
             }
         }
+    }
+    for p in contact.pairs.iter_mut().filter(|p| p.contacts > 0) {
+        p.last_contact_s = Some(clock.time_s);
+        p.peak_normal_force_n = p.peak_normal_force_n.max(p.normal_force_n);
     }
     contact.surface = Some(surface);
     timings.add(SimSet::Contact, started);
