@@ -23,6 +23,11 @@ pub struct DiagnosticsConfig {
     /// keeps the first steps of a contact, when almost nothing has deformed yet, from
     /// being flagged for a few microjoules.
     pub hourglass_energy_floor: f64,
+    /// A second floor, as a fraction of the whole model's energy scale: a target at rest
+    /// has no energy of its own to scale by until it is hit (the sphere-on-block run was
+    /// flagged at first contact for 3e-7 J of hourglass-mode motion in a 2.5e-3 J impact;
+    /// over the run its hourglass energy stays 2.8% of internal).
+    pub hourglass_model_energy_floor: f64,
     /// Stop the run (instead of only flagging) when the hourglass limit is exceeded.
     pub stop_on_hourglass: bool,
     /// Steps before the checks start (lets transients of the first steps pass).
@@ -35,6 +40,7 @@ impl Default for DiagnosticsConfig {
             energy_error_limit: 0.05,
             hourglass_ratio_limit: 0.1,
             hourglass_energy_floor: 0.05,
+            hourglass_model_energy_floor: 1e-2,
             stop_on_hourglass: false,
             warmup_steps: 10,
         }
@@ -169,6 +175,7 @@ pub fn energy_and_hourglass_checks(
             .max(s.kinetic_energy_j + s.internal_energy_j + s.hourglass_energy_j);
         let denominator = r.peak_internal_j[i]
             .max(config.hourglass_energy_floor * r.peak_body_energy_j[i])
+            .max(config.hourglass_model_energy_floor * r.reference_j)
             .max(f64::MIN_POSITIVE);
         let ratio = s.hourglass_energy_j.max(s.hourglass_mode_energy_j) / denominator;
         r.hourglass_ratio[i] = ratio;
