@@ -222,3 +222,45 @@ fn c1_hertz_sphere_on_elastic_block() {
     assert!(rel(peak, f_max).abs() < 0.05);
     assert!(rel(rebound, v).abs() < 0.02);
 }
+
+/// Contact on eroding surfaces: the sphere digs through deleted elements of the block and
+/// must keep meeting the faces each deletion exposes. Elements are deleted over the run (not
+/// all at once), the pair is in contact at the last step, no surface point passes through,
+/// and the surface nodes stay within 10% of an element of the faces they touch.
+#[test]
+fn contact_follows_the_faces_erosion_exposes() {
+    let (results, file) = run(
+        load_scene("validation/c_eroding_surface.ron", &[]),
+        "c_eroding",
+    );
+    assert_eq!(results.status, "completed", "{}", results.reason);
+    let eroded = results.bodies[1].eroded_elements;
+    let deletion_times: Vec<f64> = file
+        .events
+        .iter()
+        .filter(|e| e.kind == "element_eroded")
+        .map(|e| e.time_s)
+        .collect();
+    let (pen, through) = contact_extremes(&file);
+    let last = file.stats.last().unwrap();
+    let touching_at_end = last.contacts.first().is_some_and(|c| c.contacts > 0);
+    let v_end = results.bodies[0].final_velocity_m_s[1];
+    println!(
+        "eroding surface: {eroded} elements deleted between {:.3e} and {:.3e} s, in contact at the end: {touching_at_end}, \
+         pass-throughs {through}, largest penetration {pen:.3e} m, sphere at {v_end:.1} m/s",
+        deletion_times.first().copied().unwrap_or(f64::NAN),
+        deletion_times.last().copied().unwrap_or(f64::NAN)
+    );
+    assert!(eroded > 50);
+    let (t0, t1) = (deletion_times[0], *deletion_times.last().unwrap());
+    assert!(
+        t1 - t0 > 0.25 * results.end_time_s,
+        "deletions must go on as the crater deepens"
+    );
+    assert!(touching_at_end && through == 0);
+    assert!(pen < 0.1 * 15e-6);
+    assert!(
+        v_end < 0.0 && v_end > -638.4,
+        "the sphere is still digging, slower"
+    );
+}
