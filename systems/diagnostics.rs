@@ -156,7 +156,7 @@ pub fn energy_and_hourglass_checks(
             body: Some(body.name.clone()),
             message: format!(
                 "energy balance error {:.2}% exceeds the limit {:.2}% (total {:.4e} J, initial {:.4e} J); \
-                 fastest node {} of body '{}' at {:.4e} m/s",
+                 fastest node or particle {} of body '{}' at {:.4e} m/s",
                 100.0 * r.balance_error,
                 100.0 * config.energy_error_limit,
                 r.total_j,
