@@ -170,6 +170,11 @@ impl Simulation {
             .is_some_and(|s| s.particle_count() > 0)
         {
             kerf_systems::sph::add_to_schedule(&mut schedule);
+            if world.contains_resource::<kerf_systems::contact::BodyContact>()
+                && world.resource::<SolidWorkspace>().element_count() > 0
+            {
+                kerf_systems::contact::bodies::add_fluid_surface_to_schedule(&mut schedule);
+            }
         }
         kerf_systems::diagnostics::add_to_schedule(&mut schedule);
         crate::record::systems::add_to_schedule(&mut schedule);

@@ -146,39 +146,63 @@ fn too_soft_contact_reports_a_pass_through() {
     );
 }
 
-/// C2: the F5 jet on a deformable aluminium plate through the fluid-to-solid contact: the
-/// plate force must be within 5% of rho v^2 A over F5's steady window (the issue's
-/// tolerance). Ignored: the run does not get there. The penalty contact holds the jet off
-/// the plate (quarter force 70-250 N in the first 3 us, about the expected 106 N on average,
-/// 7-25 particles in contact at a time: the near-wall layer bounces on the springs instead of
-/// resting on a wall of mirror particles), and from ~3.5 us spray particles crossing the
-/// plate's rim are kicked to several km/s until the energy check stops the run (13.7 us).
-/// With `damping: 0.5` it completes, but the contact still feeds the jet energy (kinetic
-/// 1.59 -> 2.88 J), the force is +4.9% and the stagnation pressure half of F5's (kernel
-/// deficiency: no particles behind the FE face). Water on FE faces needs mirror particles
-/// across the faces, as the rigid walls have.
+/// C2: the F5 jet on a deformable aluminium plate, the water meeting the plate's faces as
+/// mirrors (images across each particle's nearest face, their reactions on the face nodes).
+/// Over F5's steady window the plate force must be within 5% of rho v^2 A and the mean
+/// pressure of the first layer within one spacing of the axis within 5% of the compressible
+/// stagnation pressure (the issue's tolerances, as F5).
 #[test]
-#[ignore = "fluid-to-solid contact blows up at the plate's rim; see the doc comment"]
-fn c2_jet_on_deformable_plate_force() {
+fn c2_jet_on_deformable_plate_force_and_stagnation_pressure() {
     let (results, file) = run(
         load_scene("validation/c2_jet_on_fe_plate.ron", &[]),
         "c2_jet",
     );
     assert_eq!(results.status, "completed", "{}", results.reason);
-    let (rho0, v, d) = (1000.0, 720.4, 1.02e-3);
+    let (rho0, c0, v, d, dx) = (1000.0, 1450.0, 720.4, 1.02e-3, 85e-6);
     let expected = rho0 * v * v * std::f64::consts::FRAC_PI_4 * d * d;
+    let (t0, t1) = (8e-6, 36.1e-6);
+    // A quarter of the plate: a quarter of the force. The pair's first body is the plate.
     let window: Vec<f64> = file
         .stats
         .iter()
-        .filter(|s| s.time_s >= 8e-6)
+        .filter(|s| s.time_s >= t0 && s.time_s < t1)
         .map(|s| -4.0 * s.contacts.first().map_or(0.0, |c| c.force_on_first_n[1]))
         .collect();
     let force = window.iter().sum::<f64>() / window.len() as f64;
+    let mut samples = Vec::new();
+    for snap in file
+        .particle_snapshots
+        .iter()
+        .filter(|s| s.time_s >= t0 && s.time_s < t1)
+    {
+        let c = snap.cloud.columns().unwrap();
+        let (x, y, z, p) = (
+            c.get("x").unwrap(),
+            c.get("y").unwrap(),
+            c.get("z").unwrap(),
+            c.get("pressure").unwrap(),
+        );
+        for i in 0..x.len() {
+            if x[i] * x[i] + z[i] * z[i] < dx * dx && y[i] < dx {
+                samples.push(p[i]);
+            }
+        }
+    }
+    let stagnation = samples.iter().sum::<f64>() / samples.len() as f64;
+    let expected_p = rho0 * c0 * c0 * (1.0 - (1.0 - (v / c0).powi(2)).sqrt());
     println!(
-        "C2 jet on FE plate: force {force:.1} N vs {expected:.1} N ({:+.2}%)",
-        100.0 * rel(force, expected)
+        "C2 jet on FE plate: force {force:.1} N vs {expected:.1} N ({:+.2}%), stagnation pressure {:.1} MPa vs {:.1} MPa ({:+.2}%), \
+         {} samples, energy balance {:.3}%",
+        100.0 * rel(force, expected),
+        stagnation * 1e-6,
+        expected_p * 1e-6,
+        100.0 * rel(stagnation, expected_p),
+        samples.len(),
+        100.0 * results.max_abs_energy_balance_error
     );
     assert!(rel(force, expected).abs() < 0.05);
+    assert!(rel(stagnation, expected_p).abs() < 0.05);
+    assert!(results.max_abs_energy_balance_error < 0.01);
 }
 
 /// C1 at low speed: Hertz impact of a garnet sphere on a garnet block (two elastic bodies,

@@ -26,8 +26,11 @@
 //! rollers of a symmetry plane, a fixed support): nothing can reach them from outside the
 //! modelled part, and water beside a symmetry plane would otherwise be pushed off it.
 //!
-//! **Particles** meet a face at half their spacing (the particle's own extent): the gap is the
-//! distance to the face less `spacing / 2`.
+//! **Water on solids** is mainly the fluid's images across the FE faces
+//! ([`crate::sph::fe_mirror`], built from the faces [`fluid_surface`] copies into the SPH
+//! workspace); their reactions are applied here. The penalty then only catches a particle
+//! that gets behind a face. Without images (no SPH neighbour stage) a particle meets a face
+//! at half its spacing (the particle's own extent).
 //!
 //! **Search:** faces are binned with boxes grown by the penetration depth the contact accepts
 //! plus the largest distance a slave moves in a step, so a node at 638 m/s is found. A slave
@@ -259,6 +262,63 @@ fn search(
     }
 }
 
+/// Adds the FE faces the fluid meets as mirrors to the NeighbourGrid stage (scenes with SPH
+/// fluids and FE solids), before the SPH neighbour grid.
+pub fn add_fluid_surface_to_schedule(schedule: &mut Schedule) {
+    schedule.add_systems(
+        fluid_surface
+            .in_set(SimSet::NeighbourGrid)
+            .before(crate::sph::systems::neighbour_grid),
+    );
+}
+
+type SurfaceNodes<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static NodeSlot,
+        &'static Position,
+        &'static Velocity,
+        &'static Constraint,
+    ),
+    With<FeNode>,
+>;
+
+/// Copies the FE bodies' contact faces (positions and velocities at the step's start) into
+/// the SPH workspace, where the fluid images itself across them.
+pub fn fluid_surface(
+    mut sph: ResMut<SphWorkspace>,
+    ws: Res<SolidWorkspace>,
+    exterior: Res<ExteriorFaces>,
+    nodes: SurfaceNodes,
+    bodies: Query<&Body>,
+) {
+    let n = ws.node_count();
+    let (mut x, mut v) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
+    let mut held = vec![[false; 3]; n];
+    for (slot, pos, vel, constraint) in nodes.iter() {
+        let s = slot.0 as usize;
+        x[s] = pos.0;
+        v[s] = vel.0;
+        held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+    }
+    sph.fe_faces.clear();
+    for (b, list) in exterior.bodies.iter().enumerate() {
+        let id = bodies
+            .iter()
+            .find(|body| ws.bodies.get(b).is_some_and(|sb| sb.name == body.name))
+            .map_or(0, |body| body.id.0);
+        for q in list.iter().filter(|q| !on_held_plane(q, &x, &held)) {
+            sph.fe_faces.push(crate::sph::fe_mirror::FeFace {
+                nodes: *q,
+                body: id,
+                x: q.map(|i| x[i as usize]),
+                v: q.map(|i| v[i as usize]),
+            });
+        }
+    }
+}
+
 /// Adds body contact to the Contact stage, before the walls (whose kinematic prediction
 /// then includes the contact forces).
 pub fn add_to_schedule(schedule: &mut Schedule) {
@@ -422,6 +482,13 @@ pub fn body_contact(
         .chain(particle_data.iter().map(|p| p.2.length()))
         .fold(0.0, f64::max);
     let particle_depth = particle_data.iter().map(|p| p.5).fold(0.0, f64::max);
+    // With the fluid imaged across the faces, the penalty only catches particles that get
+    // behind a face; without images a particle meets a face at half its spacing.
+    let particle_offset = if sph.as_deref().is_some_and(|s| !s.fe_faces.is_empty()) {
+        0.0
+    } else {
+        0.5
+    };
     let reach = 2.0 * max_speed * dt.max(dt_prev);
     let grid = FaceGrid::build(faces, &x, |f| node_depth(f).max(particle_depth) + reach);
     let bounds = super::surface::bounding_spheres(faces, &x);
@@ -454,7 +521,7 @@ pub fn body_contact(
                 p,
                 p_old,
                 None,
-                0.5 * spacing,
+                particle_offset * spacing,
                 grid.candidates(p),
                 faces,
                 &bounds,
@@ -548,6 +615,46 @@ pub fn body_contact(
                         .position(hit.closest.point),
                     );
                 }
+            }
+        }
+    }
+    // The fluid's images across FE faces push on the faces: the reverse of their force on
+    // the fluid, spread on the face nodes with the closest point's weights.
+    if let Some(s) = sph.as_deref() {
+        for (g, f) in s.fe_ghosts.iter().zip(&s.fe_ghost_force_n) {
+            let Some(face) = s.fe_faces.get(g.face as usize) else {
+                continue;
+            };
+            let on_face = -(g.reaction_map * *f);
+            for c in 0..4 {
+                node_force[face.nodes[c] as usize] += g.weights[c] * on_face;
+            }
+            let fluid_body = s.fluid_of_slot(g.source as usize).body;
+            let pair = contact.pair(fluid_body, BodyId(face.body), &names);
+            let on_fluid = -on_face;
+            pair.force_on_first_n += if fluid_body == pair.first {
+                on_fluid
+            } else {
+                on_face
+            };
+            pair.normal_force_n += on_face.length();
+            pair.contacts += 1;
+            if pair.first_contact.is_none() {
+                let point = (0..4).map(|c| g.weights[c] * face.x[c]).sum::<DVec3>();
+                pair.first_contact = Some((clock.time_s, point));
+                let (a, b) = pair.names.clone();
+                events.push(
+                    SimEvent::new(
+                        &clock,
+                        "contact_begin",
+                        format!(
+                            "bodies '{a}' and '{b}' first touch at ({:.4e}, {:.4e}, {:.4e}) m",
+                            point.x, point.y, point.z
+                        ),
+                    )
+                    .body(a)
+                    .position(point),
+                );
             }
         }
     }

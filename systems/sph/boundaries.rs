@@ -146,7 +146,18 @@ fn chain_key(shifts: u32, mask: u32) -> (u32, u32) {
     (shifts, mask)
 }
 
+/// Mirror-mask bit of the images across FE faces (see [`super::fe_mirror`]).
+pub const FE_MIRROR_BIT: u32 = 1 << 31;
+
 impl GhostBuilder {
+    /// The chain of the images across FE faces (velocities are set per ghost).
+    pub fn fe_chain(&mut self) -> u16 {
+        self.chain_index(chain_key(u32::MAX, FE_MIRROR_BIT), || GhostChain {
+            mirror_mask: FE_MIRROR_BIT,
+            ..GhostChain::REAL
+        })
+    }
+
     fn chain_index(&mut self, key: (u32, u32), chain: impl FnOnce() -> GhostChain) -> u16 {
         if self.chains.is_empty() {
             self.chains.push(GhostChain::REAL);

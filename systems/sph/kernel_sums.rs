@@ -148,6 +148,8 @@ pub struct PairParams {
     /// at the positions of its midpoint, `x(n) - dt/2 v(n-1/2)`, which makes the density
     /// update centred in time like the velocity update.
     pub density_dt_s: f64,
+    /// Chain of the FE-face images (0: none).
+    pub fe_chain: u16,
 }
 
 /// Per-particle result of the density pass.
@@ -187,6 +189,8 @@ pub struct ForceOut {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ChunkForces {
     pub by_chain: Vec<DVec3>,
+    /// (sorted index of an FE-face image, its force on the particle) pairs, in row order.
+    pub fe: Vec<(u32, DVec3)>,
 }
 
 /// The density pass over every real particle; ghosts get the default output.
@@ -421,6 +425,9 @@ fn force_of<K: SmoothingKernel>(
                     .resize(wall_chain.len() * fluids, DVec3::ZERO);
             }
             forces.by_chain[a.fluid[k] as usize * wall_chain.len() + cb] += ma * acc;
+            if cb == params.fe_chain as usize {
+                forces.fe.push((b as u32, ma * acc));
+            }
             // Energy the wall image puts into particle a: the work of its pressure force and
             // the compression energy of its share of the continuity sum. (What the image's
             // viscous forces take from the kinetic energy is counted as heat.)
@@ -493,6 +500,7 @@ mod tests {
             viscous: true,
             summation: true,
             density_dt_s: 0.0,
+            fe_chain: 0,
         }
     }
 

@@ -23,6 +23,7 @@
 
 pub mod boundaries;
 pub mod eos;
+pub mod fe_mirror;
 pub mod integrate;
 pub mod kernel_sums;
 pub mod kernels;

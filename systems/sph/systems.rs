@@ -198,6 +198,7 @@ pub fn kernel_sums(
     let wall_count = walls.as_ref().map_or(0, |w| w.walls.len());
     let body_count = ws.fluid_of_body.len();
     ws.collect_wall_forces(wall_count, body_count);
+    ws.collect_fe_forces();
 
     // Results by slot, and back to the components.
     ws.internal_acc.resize(n, DVec3::ZERO);

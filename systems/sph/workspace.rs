@@ -173,6 +173,13 @@ pub struct SphWorkspace {
     /// Power of the wall images on the fluid this step (W).
     pub boundary_power_w: f64,
     pub counters: SphCounters,
+    /// FE faces the fluid meets as mirrors this step (empty without solids).
+    pub fe_faces: Vec<super::fe_mirror::FeFace>,
+    /// This step's images across FE faces, and their forces on the fluid (N).
+    pub fe_ghosts: Vec<super::fe_mirror::FeGhost>,
+    pub fe_ghost_force_n: Vec<DVec3>,
+    /// Chain of the FE-face images (0 until there are FE faces).
+    pub fe_chain: u16,
 }
 
 impl SphWorkspace {
@@ -202,6 +209,7 @@ impl SphWorkspace {
             viscous: self.fluids.iter().any(|f| f.material.viscosity_pa_s > 0.0),
             summation: p.density == DensityMethod::Summation,
             density_dt_s: 0.0,
+            fe_chain: self.fe_chain,
         }
     }
 
@@ -222,6 +230,47 @@ impl SphWorkspace {
             &mut self.ghosts,
             &mut self.ghost_positions,
         );
+        // Images across the FE faces, each particle in its nearest face.
+        self.fe_ghosts = if self.fe_faces.is_empty() {
+            Vec::new()
+        } else {
+            self.fe_chain = self.ghost_builder.fe_chain();
+            super::fe_mirror::images(&self.fe_faces, &self.slot_x, &self.slot_v, support)
+        };
+        if !self.fe_ghosts.is_empty() {
+            // Images of the images across the symmetry planes and periodic faces.
+            let positions: Vec<DVec3> = self.fe_ghosts.iter().map(|g| g.position).collect();
+            let (mut corner, mut corner_x) = (Vec::new(), Vec::new());
+            let sources: Vec<u32> = self.fe_ghosts.iter().map(|g| g.source).collect();
+            self.ghost_builder.build(
+                &self.boundaries,
+                &positions,
+                |i| fluid_body[particle_fluid[sources[i] as usize] as usize],
+                support,
+                &mut corner,
+                &mut corner_x,
+            );
+            let direct = self.fe_ghosts.len();
+            for (c, x) in corner.iter().zip(corner_x) {
+                let base = self.fe_ghosts[c.source as usize];
+                let chain = &self.ghost_builder.chains[c.chain as usize];
+                self.fe_ghosts.push(super::fe_mirror::FeGhost {
+                    position: x,
+                    velocity: chain.velocity.apply(base.velocity),
+                    reaction_map: chain.velocity.m.inverse(),
+                    ..base
+                });
+            }
+            debug_assert!(self.fe_ghosts.len() >= direct);
+        }
+        for g in self.fe_ghosts.iter_mut() {
+            g.ghost = self.ghosts.len() as u32;
+            self.ghosts.push(Ghost {
+                source: g.source,
+                chain: self.fe_chain,
+            });
+            self.ghost_positions.push(g.position);
+        }
         // Real particles then ghosts, sorted together.
         let mut all = std::mem::take(&mut self.ghost_positions);
         let ng = all.len();
@@ -264,6 +313,9 @@ impl SphWorkspace {
             let chain = &self.ghost_builder.chains[ghost.chain as usize];
             s.x[k] = self.ghost_positions[g];
             s.v[k] = chain.velocity.apply(self.slot_v[src]);
+            if self.fe_chain != 0 && ghost.chain == self.fe_chain {
+                s.v[k] = self.fe_ghosts[g + self.fe_ghosts.len() - self.ghosts.len()].velocity;
+            }
             s.m[k] = self.slot_m[src];
             s.h[k] = self.slot_h[src];
             s.rho[k] = self.slot_rho[src];
@@ -280,9 +332,13 @@ impl SphWorkspace {
         self.wall_particles.resize(self.boundaries.mirrors.len(), 0);
         for g in &self.ghosts {
             let mask = self.ghost_builder.chains[g.chain as usize].mirror_mask;
-            if mask.count_ones() == 1 {
-                self.wall_particles[mask.trailing_zeros() as usize] += 1;
+            let w = mask.trailing_zeros() as usize;
+            if mask.count_ones() == 1 && w < self.wall_particles.len() {
+                self.wall_particles[w] += 1;
             }
+        }
+        for g in self.fe_ghosts.iter_mut() {
+            g.sorted = ghost_rank[g.ghost as usize];
         }
         let chain = &self.sorted.chain;
         self.lists
@@ -350,6 +406,27 @@ impl SphWorkspace {
             .iter()
             .map(|c| c.mirror_mask != 0)
             .collect()
+    }
+
+    /// Sums the chunks' forces of the FE-face images on the fluid, per image.
+    pub fn collect_fe_forces(&mut self) {
+        self.fe_ghost_force_n.clear();
+        self.fe_ghost_force_n
+            .resize(self.fe_ghosts.len(), DVec3::ZERO);
+        if self.fe_ghosts.is_empty() {
+            return;
+        }
+        let mut index = std::collections::HashMap::with_capacity(self.fe_ghosts.len());
+        for (i, g) in self.fe_ghosts.iter().enumerate() {
+            index.insert(g.sorted, i);
+        }
+        for c in &self.chunk_forces {
+            for (k, f) in &c.fe {
+                if let Some(&i) = index.get(k) {
+                    self.fe_ghost_force_n[i] += *f;
+                }
+            }
+        }
     }
 
     /// Sums the chunks' ghost forces into the force of each wall on the fluid: each chain's

@@ -1,0 +1,101 @@
+//! The fluid's boundary on FE solids: each particle within a kernel support in front of an
+//! FE face is imaged across that face (its nearest, the face's plane as the mirror), as the
+//! rigid walls image particles across their planes ([`super::boundaries`]). The image carries
+//! the particle's density and pressure and the velocity mirrored relative to the face's
+//! (free slip: `v' = v - 2 ((v - v_face) . n) n`), so the fluid sees a wall moving and
+//! deforming with the solid. The force each image exerts on the fluid comes back (reversed)
+//! on the face's four nodes with the closest point's weights, in stage Contact
+//! ([`crate::contact::bodies`]): momentum is exchanged, not created.
+//!
+//! Particles near a symmetry plane or periodic face also need the images of their images
+//! (the corner images of the rigid walls): the FE images are themselves imaged across the
+//! scene's mirrors and periodic faces, their reactions mapped back onto the modelled face.
+//!
+//! Approximations: the mirror is the plane of the particle's own nearest face, so a curved
+//! or cornered surface is imaged face by face (exact for a flat plate); particles behind a
+//! face get no image (the penalty contact catches them).
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::contact::surface::{Face, FaceGrid, closest_on_quad};
+
+/// One FE face this step: its nodes (slots), corner positions and velocities.
+#[derive(Clone, Copy, Debug)]
+pub struct FeFace {
+    pub nodes: [u32; 4],
+    pub body: u16,
+    pub x: [DVec3; 4],
+    pub v: [DVec3; 4],
+}
+
+/// The image of one particle across its nearest FE face.
+#[derive(Clone, Copy, Debug)]
+pub struct FeGhost {
+    /// Slot of the imaged particle.
+    pub source: u32,
+    /// Face index in [`super::SphWorkspace::fe_faces`] and the closest point's weights.
+    pub face: u32,
+    pub weights: [f64; 4],
+    pub position: DVec3,
+    pub velocity: DVec3,
+    /// Index among the step's ghosts, and sorted position (set by the sort).
+    pub ghost: u32,
+    pub sorted: u32,
+    /// For the image of a symmetry or periodic image: the linear part of that chain's map,
+    /// which carries the image's reaction back onto the modelled face (identity otherwise).
+    pub reaction_map: glam::DMat3,
+}
+
+/// Images of the particles at `x` (velocities `v`, by slot) within `support` in front of a
+/// face, in slot order.
+pub fn images(faces: &[FeFace], x: &[DVec3], v: &[DVec3], support: f64) -> Vec<FeGhost> {
+    let mut corners = Vec::with_capacity(4 * faces.len());
+    let quads: Vec<Face> = faces
+        .iter()
+        .enumerate()
+        .map(|(f, face)| {
+            corners.extend_from_slice(&face.x);
+            Face {
+                nodes: [0, 1, 2, 3].map(|c| (4 * f + c) as u32),
+                body: face.body,
+            }
+        })
+        .collect();
+    let grid = FaceGrid::build(&quads, &corners, |_| support);
+    x.par_iter()
+        .zip(v)
+        .enumerate()
+        .with_min_len(256)
+        .map(|(slot, (p, vp))| {
+            let mut best: Option<(f64, u32, crate::contact::surface::ClosestPoint)> = None;
+            for &f in grid.candidates(*p) {
+                let c = closest_on_quad(*p, faces[f as usize].x);
+                let d2 = (*p - c.point).length_squared();
+                if best.as_ref().is_none_or(|b| d2 < b.0) {
+                    best = Some((d2, f, c));
+                }
+            }
+            let (_, f, c) = best?;
+            if !(c.inside && c.gap > 0.0 && c.gap < support) {
+                return None;
+            }
+            let face = &faces[f as usize];
+            let v_face: DVec3 = (0..4).map(|i| c.weights[i] * face.v[i]).sum();
+            let n = c.normal;
+            Some(FeGhost {
+                source: slot as u32,
+                face: f,
+                weights: c.weights,
+                position: *p - 2.0 * c.gap * n,
+                velocity: *vp - 2.0 * (*vp - v_face).dot(n) * n,
+                ghost: 0,
+                sorted: 0,
+                reaction_map: glam::DMat3::IDENTITY,
+            })
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect()
+}
