@@ -169,25 +169,7 @@ fn c2_jet_on_deformable_plate_force_and_stagnation_pressure() {
         .map(|s| -4.0 * s.contacts.first().map_or(0.0, |c| c.force_on_first_n[1]))
         .collect();
     let force = window.iter().sum::<f64>() / window.len() as f64;
-    let mut samples = Vec::new();
-    for snap in file
-        .particle_snapshots
-        .iter()
-        .filter(|s| s.time_s >= t0 && s.time_s < t1)
-    {
-        let c = snap.cloud.columns().unwrap();
-        let (x, y, z, p) = (
-            c.get("x").unwrap(),
-            c.get("y").unwrap(),
-            c.get("z").unwrap(),
-            c.get("pressure").unwrap(),
-        );
-        for i in 0..x.len() {
-            if x[i] * x[i] + z[i] * z[i] < dx * dx && y[i] < dx {
-                samples.push(p[i]);
-            }
-        }
-    }
+    let samples = stagnation_pressures(&file, dx, t0, t1);
     let stagnation = samples.iter().sum::<f64>() / samples.len() as f64;
     let expected_p = rho0 * c0 * c0 * (1.0 - (1.0 - (v / c0).powi(2)).sqrt());
     println!(

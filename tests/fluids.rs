@@ -151,28 +151,9 @@ fn f5_jet_on_plate_force_and_stagnation_pressure() {
     // A quarter of the jet: a quarter of the force.
     let force = 4.0 * mean_over(&file, t0, t1, |s| s.walls[0].normal_force_n);
     let expected_force = rho0 * v * v * area;
-    let mut sum = 0.0;
-    let mut count = 0usize;
-    for snap in file
-        .particle_snapshots
-        .iter()
-        .filter(|s| s.time_s >= t0 && s.time_s < t1)
-    {
-        let c = snap.cloud.columns().unwrap();
-        let (x, y, z, p) = (
-            c.get("x").unwrap(),
-            c.get("y").unwrap(),
-            c.get("z").unwrap(),
-            c.get("pressure").unwrap(),
-        );
-        for i in 0..x.len() {
-            if x[i] * x[i] + z[i] * z[i] < dx * dx && y[i] < dx {
-                sum += p[i];
-                count += 1;
-            }
-        }
-    }
-    let stagnation = sum / count as f64;
+    let samples = stagnation_pressures(&file, dx, t0, t1);
+    let count = samples.len();
+    let stagnation = samples.iter().sum::<f64>() / count as f64;
     let expected_p = rho0 * c0 * c0 * (1.0 - (1.0 - (v / c0).powi(2)).sqrt());
     println!(
         "F5 jet: plate force {force:.1} N vs rho v^2 A {expected_force:.1} N ({:+.2}%), stagnation pressure {:.1} MPa vs {:.1} MPa ({:+.2}%; \

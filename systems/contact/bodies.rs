@@ -120,6 +120,29 @@ struct CachedSurface {
     nodes: Vec<(u32, u16)>,
 }
 
+impl PairContact {
+    /// Records the pair's first contact (once) and logs it as a `contact_begin` event.
+    fn touch(&mut self, clock: &SimClock, point: DVec3, events: &mut EventLog) {
+        if self.first_contact.is_some() {
+            return;
+        }
+        self.first_contact = Some((clock.time_s, point));
+        let (a, b) = &self.names;
+        events.push(
+            SimEvent::new(
+                clock,
+                "contact_begin",
+                format!(
+                    "bodies '{a}' and '{b}' first touch at ({:.4e}, {:.4e}, {:.4e}) m",
+                    point.x, point.y, point.z
+                ),
+            )
+            .body(a.clone())
+            .position(point),
+        );
+    }
+}
+
 impl BodyContact {
     pub fn new(params: ContactParams) -> Self {
         Self {
@@ -599,22 +622,7 @@ pub fn body_contact(
                 pair.contacts += 1;
                 pair.max_penetration_m = pair.max_penetration_m.max(hit.depth);
                 pair.stored_energy_j += 0.5 * k * hit.depth * hit.depth;
-                if pair.first_contact.is_none() {
-                    pair.first_contact = Some((clock.time_s, hit.closest.point));
-                    let (a, b) = pair.names.clone();
-                    events.push(
-                        SimEvent::new(
-                            &clock,
-                            "contact_begin",
-                            format!(
-                                "bodies '{a}' and '{b}' first touch at ({:.4e}, {:.4e}, {:.4e}) m",
-                                hit.closest.point.x, hit.closest.point.y, hit.closest.point.z
-                            ),
-                        )
-                        .body(a)
-                        .position(hit.closest.point),
-                    );
-                }
+                pair.touch(&clock, hit.closest.point, &mut events);
             }
         }
     }
@@ -639,23 +647,8 @@ pub fn body_contact(
             };
             pair.normal_force_n += on_face.length();
             pair.contacts += 1;
-            if pair.first_contact.is_none() {
-                let point = (0..4).map(|c| g.weights[c] * face.x[c]).sum::<DVec3>();
-                pair.first_contact = Some((clock.time_s, point));
-                let (a, b) = pair.names.clone();
-                events.push(
-                    SimEvent::new(
-                        &clock,
-                        "contact_begin",
-                        format!(
-                            "bodies '{a}' and '{b}' first touch at ({:.4e}, {:.4e}, {:.4e}) m",
-                            point.x, point.y, point.z
-                        ),
-                    )
-                    .body(a)
-                    .position(point),
-                );
-            }
+            let point = (0..4).map(|c| g.weights[c] * face.x[c]).sum::<DVec3>();
+            pair.touch(&clock, point, &mut events);
         }
     }
     for (slave_body, master, p, depth) in pass_through_events {

@@ -99,3 +99,29 @@ pub fn solid(scene: &SceneFile, i: usize) -> &kerf::scene::schema::SolidBody {
         kerf::scene::schema::Body::Fluid(f) => panic!("body '{}' is a fluid", f.name),
     }
 }
+
+/// Pressures of the particles of the first layer (`y < dx`) within `dx` of the y axis, in
+/// every particle snapshot with `t0 <= time < t1`: the stagnation zone of a jet along -y on
+/// the plane y = 0.
+pub fn stagnation_pressures(file: &RunFile, dx: f64, t0: f64, t1: f64) -> Vec<f64> {
+    let mut samples = Vec::new();
+    for snap in file
+        .particle_snapshots
+        .iter()
+        .filter(|s| s.time_s >= t0 && s.time_s < t1)
+    {
+        let c = snap.cloud.columns().unwrap();
+        let (x, y, z, p) = (
+            c.get("x").unwrap(),
+            c.get("y").unwrap(),
+            c.get("z").unwrap(),
+            c.get("pressure").unwrap(),
+        );
+        for i in 0..x.len() {
+            if x[i] * x[i] + z[i] * z[i] < dx * dx && y[i] < dx {
+                samples.push(p[i]);
+            }
+        }
+    }
+    samples
+}
