@@ -180,12 +180,7 @@ fn print_snapshot(run: &RunFile, t: f64) {
                     let p = c.get("pressure").unwrap_or(&[]);
                     let (pmin, pmax) = range_of(p);
                     let (_, eq) = argmax(c.get("equivalent_strain").unwrap_or(&[]));
-                    let at = |name: &str| {
-                        c.get(name)
-                            .and_then(|v| v.get(ivm))
-                            .copied()
-                            .unwrap_or(f64::NAN)
-                    };
+                    let at = |name: &str| value_at(&c, name, ivm);
                     println!(
                         "  elements at t = {:.6e} s: {} elements; max von Mises {:.4e} Pa (element {ivm} at ({:.4e}, {:.4e}, {:.4e}) m); pressure {:.4e} .. {:.4e} Pa; max equivalent strain {:.4e}",
                         s.time_s,
@@ -220,12 +215,7 @@ fn print_snapshot(run: &RunFile, t: f64) {
                     let (ip, pmax) = argmax(c.get("pressure").unwrap_or(&[]));
                     let rho = c.get("density").unwrap_or(&[]);
                     let (rmin, rmax) = range_of(rho);
-                    let at = |name: &str| {
-                        c.get(name)
-                            .and_then(|v| v.get(ip))
-                            .copied()
-                            .unwrap_or(f64::NAN)
-                    };
+                    let at = |name: &str| value_at(&c, name, ip);
                     println!(
                         "  particles at t = {:.6e} s: {} particles; max speed {:.4e} m/s (particle {imax}); max pressure {:.4e} Pa \
                          (particle {ip} at ({:.4e}, {:.4e}, {:.4e}) m); density {:.2} .. {:.2} kg/m^3",
@@ -291,6 +281,14 @@ fn print_fluid_table(stats: &[StatsRecord], rows: usize) {
             );
         }
     }
+}
+
+/// Column `name` of row `i`, NaN where absent.
+fn value_at(c: &crate::record::foxglove::Columns, name: &str, i: usize) -> f64 {
+    c.get(name)
+        .and_then(|v| v.get(i))
+        .copied()
+        .unwrap_or(f64::NAN)
 }
 
 /// Smallest and largest value.
