@@ -2,7 +2,6 @@
 //! their own slot and every reduction sums in fixed chunks.
 
 use kerf::systems::components::*;
-use kerf::{OutputTarget, SimOptions, Simulation};
 
 use crate::common::*;
 
@@ -21,14 +20,7 @@ fn run_state(threads: usize, split_tables: bool) -> State {
         "quickstart.ron",
         &[("element_size: 10e-6", "element_size: 15e-6")],
     );
-    let mut sim = Simulation::with_options(
-        scene,
-        SimOptions {
-            threads: Some(threads),
-            output: OutputTarget::Disabled,
-        },
-    )
-    .unwrap();
+    let mut sim = unrecorded(scene, threads);
     if split_tables {
         // Every third node and element gets a component of the user's: their rows move to
         // other tables, so the stages must gather and scatter by slot.
@@ -127,14 +119,7 @@ fn sph_state(threads: usize) -> (Vec<(u32, [u64; 6])>, u64) {
             ),
         ],
     );
-    let mut sim = Simulation::with_options(
-        scene,
-        SimOptions {
-            threads: Some(threads),
-            output: OutputTarget::Disabled,
-        },
-    )
-    .unwrap();
+    let mut sim = unrecorded(scene, threads);
     let results = sim.run(|_| {}).unwrap();
     assert_eq!(results.status, "completed", "{}", results.reason);
     let world = sim.world_mut();

@@ -41,6 +41,18 @@ pub fn load_scene(relative: &str, edits: &[(&str, &str)]) -> SceneFile {
     SceneFile::parse(&path, source).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// A simulation that records nothing, on `threads` threads.
+pub fn unrecorded(scene: SceneFile, threads: usize) -> Simulation {
+    Simulation::with_options(
+        scene,
+        SimOptions {
+            threads: Some(threads),
+            output: OutputTarget::Disabled,
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
 pub fn simulation(scene: SceneFile, out: &Path, threads: usize) -> Simulation {
     Simulation::with_options(
         scene,
