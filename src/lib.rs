@@ -4,10 +4,13 @@
 
 pub mod cli;
 pub mod error;
+pub mod measure;
 pub mod mesh;
+pub mod plot;
 pub mod record;
 pub mod scene;
 pub mod sim;
+pub mod study;
 
 pub use error::KerfError;
 pub use kerf_systems as systems;

@@ -178,6 +178,11 @@ impl Simulation {
         }
         kerf_systems::diagnostics::add_to_schedule(&mut schedule);
         crate::record::systems::add_to_schedule(&mut schedule);
+        if let Some(spec) = &scene.scene.impact {
+            let tracker = impact_tracker(&mut world, &scene.scene, spec);
+            world.insert_resource(tracker);
+            crate::measure::add_to_schedule(&mut schedule);
+        }
 
         let mut sim = Self {
             world,
@@ -549,6 +554,15 @@ impl Simulation {
                         )));
                     }
                 }
+                StopRule::ImpactOver { .. } => {
+                    if let Some(why) = self
+                        .world
+                        .get_resource::<crate::measure::ImpactTracker>()
+                        .and_then(|t| t.over())
+                    {
+                        return Some(RunStatus::Stopped(why));
+                    }
+                }
             }
         }
         None
@@ -633,7 +647,8 @@ impl Simulation {
         let _ = self.world.run_system_once(record_snapshots);
         let events: Vec<SimEvent> =
             std::mem::take(&mut self.world.resource_mut::<EventLog>().events);
-        let results = self.results(status, &reason, failure.as_ref());
+        let mut results = self.results(status, &reason, failure.as_ref());
+        results.impact = crate::measure::impact_result(&mut self.world);
         let mut rec = self.world.resource_mut::<Recorder>();
         for e in &events {
             rec.write_json(
@@ -755,6 +770,7 @@ impl Simulation {
                 })
                 .unwrap_or_default(),
             warnings,
+            impact: None,
             failure: failure.map(|f| FailureRecord {
                 kind: f.kind.as_str().into(),
                 step: f.step,
@@ -765,4 +781,61 @@ impl Simulation {
             }),
         }
     }
+}
+
+/// The impact tracker of a scene's `impact` section, from the spawned bodies.
+fn impact_tracker(
+    world: &mut World,
+    scene: &crate::scene::Scene,
+    spec: &crate::scene::schema::ImpactSpec,
+) -> crate::measure::ImpactTracker {
+    let ws = world.resource::<SolidWorkspace>();
+    let range = |name: &str| {
+        ws.bodies
+            .iter()
+            .find(|b| b.name == name)
+            .map_or(0..0, |b| b.nodes.clone())
+    };
+    let (pr, tr) = (range(&spec.projectile), range(&spec.target));
+    let mut projectile = Vec::new();
+    let mut target = Vec::new();
+    let mut q = world.query::<(&NodeSlot, &InitialPosition)>();
+    for (slot, p) in q.iter(world) {
+        if pr.contains(&slot.0) {
+            projectile.push(p.0);
+        } else if tr.contains(&slot.0) {
+            target.push(p.0);
+        }
+    }
+    let velocity = scene
+        .bodies
+        .iter()
+        .find(|b| b.name() == spec.projectile)
+        .map_or(glam::DVec3::ZERO, |b| glam::DVec3::from(b.velocity()));
+    let bin = spec.section_bin.unwrap_or_else(|| {
+        let m = scene.bodies.iter().find_map(|b| match b {
+            crate::scene::schema::Body::Solid(s) if s.name == spec.target => Some(&s.mesh),
+            _ => None,
+        });
+        m.map_or(1e-5, |m| {
+            crate::scene::spawn::build_mesh(m).0.quality().min_edge_m
+        })
+    });
+    let stop = scene.time.stop_when.iter().find_map(|r| match r {
+        StopRule::ImpactOver {
+            rebound_delay,
+            window,
+            tolerance,
+        } => Some((*rebound_delay, *window, *tolerance)),
+        _ => None,
+    });
+    crate::measure::ImpactTracker::new(
+        &spec.projectile,
+        &spec.target,
+        &projectile,
+        velocity,
+        &target,
+        bin,
+        stop,
+    )
 }

@@ -1,6 +1,7 @@
 //! kerf's integration tests: one binary, physics through real scene files.
 //! Run with `cargo test --release`.
 
+mod awj;
 mod cli;
 mod common;
 mod contact;

@@ -25,6 +25,11 @@ fn every_shipped_scene_loads_and_spawns() {
     ron_files(&repo().join("scenes"), &mut files);
     assert!(files.len() >= 7, "{files:?}");
     for f in files {
+        // Study files are not scenes: they must expand (each case checked as a scene).
+        if std::fs::read_to_string(&f).unwrap().contains("\nStudy(") {
+            kerf::study::StudyFile::load(&f).unwrap_or_else(|e| panic!("{e}"));
+            continue;
+        }
         let scene = SceneFile::load(&f).unwrap_or_else(|e| panic!("{e}"));
         let mut sim = Simulation::with_options(
             scene,

@@ -27,6 +27,9 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
     if !sim.scene().scene.description.is_empty() {
         println!("  {}", sim.scene().scene.description.trim());
     }
+    if let Some((case, d)) = &sim.scene().awj {
+        print_awj(case, d);
+    }
     println!("bodies:");
     for b in sim.body_reports() {
         if let Some(f) = &b.fluid {
@@ -155,4 +158,65 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
         println!("warning: {a}");
     }
     Ok(0)
+}
+
+/// The values an AWJ case derives from what the engineer wrote.
+fn print_awj(case: &crate::scene::awj::AwjCase, d: &crate::scene::awj::Derived) {
+    use crate::scene::awj::{AbrasiveSpeed, JetSpeed};
+    println!("AWJ case (derived values):");
+    match case.jet_speed {
+        JetSpeed::Bernoulli {
+            pump_pressure,
+            momentum_loss,
+        } => println!(
+            "  jet speed {:.1} m/s (Bernoulli: {:.0} MPa, phi {momentum_loss})",
+            d.jet_speed_m_s,
+            pump_pressure * 1e-6
+        ),
+        JetSpeed::Given(_) => println!("  jet speed {:.1} m/s (given)", d.jet_speed_m_s),
+    }
+    match case.abrasive_speed {
+        AbrasiveSpeed::MomentumTransfer { load_ratio } => println!(
+            "  abrasive speed {:.1} m/s (momentum transfer, load ratio {load_ratio}: factor {:.4})",
+            d.abrasive_speed_m_s,
+            d.abrasive_speed_m_s / d.jet_speed_m_s
+        ),
+        AbrasiveSpeed::Given(_) => {
+            println!("  abrasive speed {:.1} m/s (given)", d.abrasive_speed_m_s)
+        }
+    }
+    println!(
+        "  impact angle {} deg, vertical distance {:.4e} m, radial position {:.4e} m (+ toward +x), traverse {:.4e} m/s",
+        case.impact_angle_deg, case.vertical_distance, case.radial_position, case.traverse_speed
+    );
+    let c = d.particle_centre_m;
+    let p = d.predicted_impact_m;
+    println!(
+        "  particle '{}' centre ({:.4e}, {:.4e}, {:.4e}) m, volume {:.4e} m^3 ({:+.2}% of the nominal sphere's){}",
+        case.abrasive.shape.label(),
+        c.x,
+        c.y,
+        c.z,
+        d.particle_volume_m3,
+        100.0 * (d.particle_volume_m3 / d.nominal_volume_m3 - 1.0),
+        d.top_length_m
+            .map_or(String::new(), |t| format!(", top length {t:.4e} m"))
+    );
+    println!(
+        "  straight path {:.4e} m to the surface at ({:.4e}, 0, {:.4e}) m: contact after {:.4e} s; max time {:.4e} s",
+        d.path_length_m, p.x, p.z, d.time_to_contact_s, d.max_time_s
+    );
+    if let (Some(l), Some(t)) = (d.jet_length_m, d.jet_trim_length_m) {
+        println!(
+            "  jet: {:.4e} m modelled of {:.4e} m (trim rule T (c0 + v_w) / 2 = {:.4e} m)",
+            l,
+            case.jet.as_ref().map_or(0.0, |j| j.length),
+            t
+        );
+    } else {
+        println!("  no jet: no SPH stages");
+    }
+    if case.resolution_scale != 1.0 {
+        println!("  resolution scale {} (quick look)", case.resolution_scale);
+    }
 }

@@ -3,6 +3,8 @@
 mod check;
 mod play;
 mod run;
+mod study;
+mod vtk;
 
 use std::path::PathBuf;
 
@@ -14,7 +16,7 @@ use crate::error::KerfError;
 #[command(
     name = "kerf",
     version,
-    about = "Explicit dynamics for high-speed impact: FE solids (and soon SPH water) with erosion."
+    about = "Explicit dynamics for high-speed impact: SPH water coupled to FE solids, with erosion."
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -60,6 +62,44 @@ pub enum Command {
         /// Rows in the stats table.
         #[arg(long, default_value_t = 12)]
         rows: usize,
+        /// Write a ParaView series to this folder: `<run>.pvd` and one `.vtu` per snapshot
+        /// (solids with their element fields, particles with theirs).
+        #[arg(long)]
+        vtk: Option<PathBuf>,
+    },
+    /// Run a parameter study (`Study(..)` file): the cases not finished yet, several at
+    /// once; then the results table (CSV) and charts (PNG). Rerun to resume after a kill.
+    Study {
+        file: PathBuf,
+        /// Output folder (default runs/<study file stem>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Cases run at once (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Threads per case (default 1).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run at most this many new cases (a timing sample), then write the table.
+        #[arg(long)]
+        limit: Option<usize>,
+        /// List the cases per group and stop.
+        #[arg(long)]
+        list: bool,
+    },
+    /// Run an AWJ case at a ladder of element sizes (the particle spacing follows in the
+    /// case's ratio): maximum strain energy, eroded volume and impact velocity against
+    /// compute time, as a table and a chart.
+    Converge {
+        case: PathBuf,
+        /// Element sizes (um), comma separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![60.0, 50.0, 40.0, 30.0, 20.0])]
+        sizes: Vec<f64>,
+        /// Output folder (default runs/<case>_converge).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        threads: Option<usize>,
     },
 }
 
@@ -80,7 +120,25 @@ pub fn main() -> i32 {
             json,
             at,
             rows,
-        } => play::play(&file, csv, json, at, rows),
+            vtk,
+        } => match vtk {
+            Some(dir) => vtk::write_series(&file, &dir),
+            None => play::play(&file, csv, json, at, rows),
+        },
+        Command::Study {
+            file,
+            out,
+            jobs,
+            threads,
+            limit,
+            list,
+        } => study::study(&file, out, jobs, threads, limit, list),
+        Command::Converge {
+            case,
+            sizes,
+            out,
+            threads,
+        } => study::converge(&case, &sizes, out, threads),
     };
     match result {
         Ok(code) => code,

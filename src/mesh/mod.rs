@@ -3,10 +3,15 @@
 
 mod graded_box;
 mod lattice;
+mod polyhedron;
 mod sphere;
 
 pub use graded_box::{graded_axis, graded_box};
 pub use lattice::{ParticleLattice, box_lattice, cylinder_lattice};
+pub use polyhedron::{
+    icosahedron, icosahedron_volume, trapezoidal_prism, trapezoidal_prism_volume, triangular_prism,
+    triangular_prism_volume,
+};
 pub use sphere::{grade_toward, sphere};
 
 use std::collections::HashMap;
@@ -238,25 +243,32 @@ impl HexMesh {
                 }
             }
         }
-        let id = |i: usize, j: usize, k: usize| (i + nx * (j + ny * k)) as u32;
         let mut elements = Vec::with_capacity((nx - 1) * (ny - 1) * (nz - 1));
-        for k in 0..nz - 1 {
-            for j in 0..ny - 1 {
-                for i in 0..nx - 1 {
-                    elements.push([
-                        id(i, j, k),
-                        id(i + 1, j, k),
-                        id(i + 1, j + 1, k),
-                        id(i, j + 1, k),
-                        id(i, j, k + 1),
-                        id(i + 1, j, k + 1),
-                        id(i + 1, j + 1, k + 1),
-                        id(i, j + 1, k + 1),
-                    ]);
-                }
+        push_block_cells(&mut elements, 0, [nx - 1, ny - 1, nz - 1]);
+        Self { nodes, elements }
+    }
+}
+
+/// Appends the cells of a structured block of `cells` (along i, j, k) whose nodes are
+/// numbered `first + i + (ni + 1) (j + (nj + 1) k)`, in kerf's corner order.
+pub(crate) fn push_block_cells(elements: &mut Vec<[u32; 8]>, first: u32, cells: [usize; 3]) {
+    let [ni, nj, nk] = cells;
+    let id = |i: usize, j: usize, k: usize| first + (i + (ni + 1) * (j + (nj + 1) * k)) as u32;
+    for k in 0..nk {
+        for j in 0..nj {
+            for i in 0..ni {
+                elements.push([
+                    id(i, j, k),
+                    id(i + 1, j, k),
+                    id(i + 1, j + 1, k),
+                    id(i, j + 1, k),
+                    id(i, j, k + 1),
+                    id(i + 1, j, k + 1),
+                    id(i + 1, j + 1, k + 1),
+                    id(i, j + 1, k + 1),
+                ]);
             }
         }
-        Self { nodes, elements }
     }
 }
 

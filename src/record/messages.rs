@@ -231,6 +231,43 @@ pub struct ResultsRecord {
     pub contacts: Vec<ContactResult>,
     pub warnings: Vec<String>,
     pub failure: Option<FailureRecord>,
+    /// The impact measurements (scenes with `impact`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub impact: Option<ImpactResult>,
+}
+
+/// A projectile's impact on a target and the crater (see `docs/study.md`). Optional fields
+/// are absent when the event did not happen (no contact, no rebound).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ImpactResult {
+    pub projectile: String,
+    pub target: String,
+    pub impact_time_s: Option<f64>,
+    /// Velocity at the end of the last step before first contact (m/s).
+    pub impact_velocity_m_s: Option<[f64; 3]>,
+    pub impact_speed_m_s: Option<f64>,
+    pub impact_kinetic_energy_j: Option<f64>,
+    pub impact_point_m: Option<[f64; 3]>,
+    /// Where the straight initial path meets the target's top face.
+    pub predicted_point_m: [f64; 3],
+    /// Distance in the top plane between the impact point and the predicted point (m).
+    pub impact_shift_m: Option<f64>,
+    pub rebound_time_s: Option<f64>,
+    pub rebound_velocity_m_s: Option<[f64; 3]>,
+    pub rebound_kinetic_energy_j: Option<f64>,
+    /// When the kinetic energy settled after contact (the stop rule's other ending).
+    pub settled_time_s: Option<f64>,
+    pub final_velocity_m_s: [f64; 3],
+    pub final_kinetic_energy_j: f64,
+    pub eroded_elements: u64,
+    /// Initial volume of the target's deleted elements (m^3).
+    pub eroded_volume_m3: f64,
+    pub crater_depth_m: f64,
+    /// Crater width along x (the section through the impact point) and along z (m).
+    pub crater_width_m: f64,
+    pub crater_width_z_m: f64,
+    /// (x, depth) along the section through the impact point (m).
+    pub crater_profile_m: Vec<[f64; 2]>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

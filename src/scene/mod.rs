@@ -2,6 +2,7 @@
 //! `file:line:col` and the field ([`SceneFile::load`]), physical validation ([`validate`])
 //! and spawning the bodies as entities ([`spawn`]).
 
+pub mod awj;
 pub mod locate;
 pub mod schema;
 pub mod spawn;
@@ -60,7 +61,24 @@ pub struct SceneFile {
     pub path: PathBuf,
     pub source: String,
     pub scene: Scene,
+    /// The AWJ case the scene was expanded from (`AwjCase(..)` files) and its derived values.
+    pub awj: Option<(awj::AwjCase, awj::Derived)>,
     map: Option<SourceMap>,
+}
+
+/// Whether RON text is an `AwjCase(..)` (its first token after comments).
+fn is_awj_case(source: &str) -> bool {
+    let mut rest = source;
+    loop {
+        rest = rest.trim_start();
+        if let Some(r) = rest.strip_prefix("//") {
+            rest = r.split_once('\n').map_or("", |(_, r)| r);
+        } else if let Some(r) = rest.strip_prefix("/*") {
+            rest = r.split_once("*/").map_or("", |(_, r)| r);
+        } else {
+            return rest.starts_with("AwjCase");
+        }
+    }
 }
 
 /// The RON dialect of scene files: `Some(..)` may be left out, and an enum variant that
@@ -92,29 +110,18 @@ impl SceneFile {
     pub fn parse(path: impl AsRef<Path>, source: String) -> Result<Self, SceneError> {
         let path = path.as_ref().to_path_buf();
         let map = SourceMap::parse(&source);
+        if is_awj_case(&source) {
+            return Self::parse_awj(path, source, map);
+        }
         let scene: Scene = match ron_options().from_str(&source) {
             Ok(s) => s,
-            Err(e) => {
-                let (line, col) = (e.span.start.line, e.span.start.col);
-                let field = map
-                    .as_ref()
-                    .map(|m| m.path_at(line, col).to_string())
-                    .unwrap_or_else(|| "(syntax)".into());
-                return Err(SceneError {
-                    file: path,
-                    issues: vec![LocatedIssue {
-                        line,
-                        col,
-                        field,
-                        message: e.code.to_string(),
-                    }],
-                });
-            }
+            Err(e) => return Err(syntax_error(&path, map.as_ref(), &e)),
         };
         let file = Self {
             path,
             source,
             scene,
+            awj: None,
             map,
         };
         let issues = validate::validate(&file.scene);
@@ -123,6 +130,90 @@ impl SceneFile {
         } else {
             Err(file.error(issues))
         }
+    }
+
+    /// Parses an AWJ case, checks its fields, expands it and validates the scene.
+    fn parse_awj(
+        path: PathBuf,
+        source: String,
+        map: Option<SourceMap>,
+    ) -> Result<Self, SceneError> {
+        let case: awj::AwjCase = ron_options()
+            .from_str(&source)
+            .map_err(|e| syntax_error(&path, map.as_ref(), &e))?;
+        Self::from_awj(path, source, map, case)
+    }
+
+    /// A scene file from an AWJ case (e.g. one case of a study), `source` being the text
+    /// it came from (errors point into it).
+    pub fn from_awj_case(
+        path: impl AsRef<Path>,
+        source: String,
+        case: awj::AwjCase,
+    ) -> Result<Self, SceneError> {
+        let map = SourceMap::parse(&source);
+        Self::from_awj(path.as_ref().to_path_buf(), source, map, case)
+    }
+
+    fn from_awj(
+        path: PathBuf,
+        source: String,
+        map: Option<SourceMap>,
+        case: awj::AwjCase,
+    ) -> Result<Self, SceneError> {
+        let mut file = Self {
+            path,
+            source,
+            scene: Scene {
+                name: case.name.clone(),
+                description: String::new(),
+                materials: Default::default(),
+                bodies: Vec::new(),
+                boundary_conditions: Vec::new(),
+                loads: Vec::new(),
+                walls: Vec::new(),
+                gravity: (0.0, 0.0, 0.0),
+                periodic: Vec::new(),
+                sph: Default::default(),
+                contact: Default::default(),
+                time: schema::Time {
+                    end_time: 0.0,
+                    safety_factor: 0.0,
+                    fixed_dt: None,
+                    allow_unstable_dt: false,
+                    max_steps: None,
+                    stop_when: Vec::new(),
+                },
+                output: Default::default(),
+                diagnostics: Default::default(),
+                impact: None,
+            },
+            awj: None,
+            map,
+        };
+        let issues = case.validate();
+        if !issues.is_empty() {
+            return Err(file.error(issues));
+        }
+        let (scene, derived) = case.expand();
+        let issues = validate::validate(&scene);
+        if !issues.is_empty() {
+            // Paths of the expanded scene are not in the file: name them in the message.
+            let mut err = file.error(Vec::new());
+            err.issues = issues
+                .into_iter()
+                .map(|i| LocatedIssue {
+                    line: 1,
+                    col: 1,
+                    field: "(expanded scene)".into(),
+                    message: format!("{}: {}", i.path, i.message),
+                })
+                .collect();
+            return Err(err);
+        }
+        file.scene = scene;
+        file.awj = Some((case, derived));
+        Ok(file)
     }
 
     /// Locates issues found later (e.g. while spawning) in this file.
@@ -154,5 +245,26 @@ impl SceneFile {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| self.scene.name.clone())
+    }
+}
+
+/// A RON parse error located in its file, with the field it happened in.
+pub fn syntax_error(
+    path: &Path,
+    map: Option<&SourceMap>,
+    e: &ron::error::SpannedError,
+) -> SceneError {
+    let (line, col) = (e.span.start.line, e.span.start.col);
+    let field = map
+        .map(|m| m.path_at(line, col).to_string())
+        .unwrap_or_else(|| "(syntax)".into());
+    SceneError {
+        file: path.to_path_buf(),
+        issues: vec![LocatedIssue {
+            line,
+            col,
+            field,
+            message: e.code.to_string(),
+        }],
     }
 }

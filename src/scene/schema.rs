@@ -49,6 +49,23 @@ pub struct Scene {
     pub output: Output,
     #[serde(default)]
     pub diagnostics: Diagnostics,
+    /// Measure one body's impact on another (impact velocity, crater, rebound): see
+    /// `docs/study.md`. Default none.
+    #[serde(default)]
+    pub impact: Option<ImpactSpec>,
+}
+
+/// The impact measurements: `projectile` strikes the top face (largest initial y) of
+/// `target`, whose exterior faces there make the crater.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ImpactSpec {
+    pub projectile: String,
+    pub target: String,
+    /// Width of the section through the impact point that gives the crater profile, and
+    /// of its bins (m). Default: the target's smallest element edge.
+    #[serde(default)]
+    pub section_bin: Option<f64>,
 }
 
 /// A material model and its constants.
@@ -160,6 +177,10 @@ pub struct Damage {
     /// No damage accumulates below this triaxiality (default -1/3).
     #[serde(default = "default_triaxiality_cutoff")]
     pub triaxiality_cutoff: f64,
+    /// Lower bound on the failure strain (default 0: none). A floor with a lower cut-off
+    /// lets compressed material fail after at least this plastic strain.
+    #[serde(default)]
+    pub failure_strain_floor: f64,
 }
 
 fn default_triaxiality_cutoff() -> f64 {
@@ -229,6 +250,11 @@ pub struct FluidBody {
     /// free-slip mirror: a symmetry plane. A quarter jet with `[X, Z]` costs a quarter.
     #[serde(default)]
     pub symmetry: Vec<Axis>,
+    /// Solid bodies (convex ones: the abrasive particle) to clear of water: particles closer
+    /// than half a spacing to their hull, or inside it, are not spawned. Particle masses keep
+    /// the lattice's share, so the water has its density around the solid.
+    #[serde(default)]
+    pub clear_around: Vec<String>,
 }
 
 /// Contact between bodies: every FE body's surface nodes against the other FE bodies'
@@ -517,6 +543,55 @@ pub enum Mesh {
         #[serde(default)]
         refine_toward: Option<PoleGrading>,
     },
+    /// Prism of trapezoidal section (parallel sides `base_length` and `top_length`,
+    /// `height` apart) and `depth` along z, centroid at `centre`. Built leading with a base
+    /// edge (pointing -y), then turned by `rotation`.
+    TrapezoidalPrism {
+        centre: Vec3,
+        base_length: f64,
+        top_length: f64,
+        height: f64,
+        depth: f64,
+        element_size: f64,
+        #[serde(default)]
+        rotation: Option<Rotation>,
+    },
+    /// Prism of equilateral triangular section (`side`) and `depth` along z, centroid at
+    /// `centre`. Built leading with an edge (pointing -y), then turned by `rotation`.
+    TriangularPrism {
+        centre: Vec3,
+        side: f64,
+        depth: f64,
+        element_size: f64,
+        #[serde(default)]
+        rotation: Option<Rotation>,
+    },
+    /// Regular icosahedron of `edge`, centred at `centre`. Built leading with a vertex
+    /// (pointing -y), then turned by `rotation`.
+    Icosahedron {
+        centre: Vec3,
+        edge: f64,
+        element_size: f64,
+        #[serde(default)]
+        rotation: Option<Rotation>,
+    },
+}
+
+/// A rotation by `angle_deg` degrees about `axis` (right-handed), about the body's centroid.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Rotation {
+    pub axis: Vec3,
+    pub angle_deg: f64,
+}
+
+impl Rotation {
+    pub fn quat(&self) -> glam::DQuat {
+        glam::DQuat::from_axis_angle(
+            glam::DVec3::from(self.axis).normalize(),
+            self.angle_deg.to_radians(),
+        )
+    }
 }
 
 /// Tangential grading of a sphere mesh toward one pole.
@@ -736,6 +811,15 @@ fn default_safety_factor() -> f64 {
 pub enum StopRule {
     /// Stop `delay` seconds after `body` has lost contact with every wall it touched.
     ContactEnded { body: String, delay: f64 },
+    /// With `impact` measurements: stop once the projectile has rebounded (out of contact
+    /// with the target for `rebound_delay` s, moving away) or, after first contact, its
+    /// kinetic energy has changed by less than `tolerance` (of its impact kinetic energy)
+    /// over the last `window` s.
+    ImpactOver {
+        rebound_delay: f64,
+        window: f64,
+        tolerance: f64,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

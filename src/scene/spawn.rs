@@ -104,7 +104,70 @@ pub fn build_mesh(spec: &Mesh) -> (HexMesh, Vec<(usize, f64)>) {
             }
             (m, axes)
         }
+        Mesh::TrapezoidalPrism {
+            centre,
+            base_length,
+            top_length,
+            height,
+            depth,
+            element_size,
+            rotation,
+        } => (
+            mesh::trapezoidal_prism(
+                DVec3::from(*centre),
+                *base_length,
+                *top_length,
+                *height,
+                *depth,
+                *element_size,
+                quat(rotation),
+            ),
+            Vec::new(),
+        ),
+        Mesh::TriangularPrism {
+            centre,
+            side,
+            depth,
+            element_size,
+            rotation,
+        } => (
+            mesh::triangular_prism(
+                DVec3::from(*centre),
+                *side,
+                *depth,
+                *element_size,
+                quat(rotation),
+            ),
+            Vec::new(),
+        ),
+        Mesh::Icosahedron {
+            centre,
+            edge,
+            element_size,
+            rotation,
+        } => (
+            mesh::icosahedron(DVec3::from(*centre), *edge, *element_size, quat(rotation)),
+            Vec::new(),
+        ),
     }
+}
+
+fn quat(r: &Option<schema::Rotation>) -> glam::DQuat {
+    r.map_or(glam::DQuat::IDENTITY, |r| r.quat())
+}
+
+/// Signed distance of `p` from the hull of a convex mesh, from the planes of its exterior
+/// faces (negative inside; a lower bound of the true distance outside).
+fn convex_distance(mesh: &HexMesh, faces: &[[u32; 4]], p: DVec3) -> f64 {
+    faces
+        .iter()
+        .map(|f| {
+            let x = f.map(|n| mesh.nodes[n as usize]);
+            let c = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+            let n = (x[2] - x[0]).cross(x[3] - x[1]).normalize();
+            (p - c).dot(n)
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Indices of the nodes inside `region` (with tolerance `tol`).
@@ -181,6 +244,7 @@ pub fn build_material(m: &schema::Material) -> Option<Box<dyn SolidMaterial>> {
                     d3: d.d3,
                     d4: d.d4,
                     triaxiality_cutoff: d.triaxiality_cutoff,
+                    failure_strain_floor: d.failure_strain_floor,
                 }),
             })
         }
@@ -744,12 +808,23 @@ fn spawn_fluid(
         }
     }
     let rho0 = material.density_kg_m3;
-    let count = lattice.positions.len();
     // Masses match the initial uniform pressure's density; the hydrostatic part varies with
     // depth and is carried by the density alone (a weakly compressible column differs from
     // rho0 by under 1%).
-    let mass = material.eos.density_at(rho0, spec.pressure) * lattice.volume_m3 / count as f64;
+    let mass = material.eos.density_at(rho0, spec.pressure) * lattice.volume_m3
+        / lattice.positions.len() as f64;
     let spacing = lattice.spacing_m.max_element();
+    for name in &spec.clear_around {
+        let Some(BodySpec::Solid(solid)) = scene.bodies.iter().find(|b| b.name() == name) else {
+            continue;
+        };
+        let (m, _) = build_mesh(&solid.mesh);
+        let faces = m.exterior_faces();
+        lattice
+            .positions
+            .retain(|p| convex_distance(&m, &faces, *p) >= 0.5 * spacing);
+    }
+    let count = lattice.positions.len();
     let h0 = sph.params.smoothing_ratio * spacing;
     let gravity = DVec3::from(scene.gravity);
     // Hydrostatic start: pressure from the depth below the top along -g.

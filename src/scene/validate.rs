@@ -187,6 +187,15 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
                             "the triaxiality cut-off must be finite",
                         );
                     }
+                    if !(d.failure_strain_floor >= 0.0 && d.failure_strain_floor < 10.0) {
+                        c.fail(
+                            dp.field("failure_strain_floor"),
+                            format!(
+                                "the failure-strain floor must lie in [0, 10), got {}",
+                                d.failure_strain_floor
+                            ),
+                        );
+                    }
                     // With these constants, does the failure strain ever allow damage?
                     if d.d1 + d.d2 * (d.d3 / 3.0).exp() <= 0.0 {
                         c.fail(
@@ -468,6 +477,49 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
                 }
                 c.non_negative(p.field("delay"), "delay (s)", *delay);
             }
+            StopRule::ImpactOver {
+                rebound_delay,
+                window,
+                tolerance,
+            } => {
+                if scene.impact.is_none() {
+                    c.fail(
+                        p.clone(),
+                        "ImpactOver needs the scene's `impact` measurements",
+                    );
+                }
+                c.non_negative(
+                    p.field("rebound_delay"),
+                    "rebound delay (s)",
+                    *rebound_delay,
+                );
+                c.positive(p.field("window"), "settling window (s)", *window);
+                c.positive(p.field("tolerance"), "settling tolerance", *tolerance);
+            }
+        }
+    }
+    if let Some(imp) = &scene.impact {
+        let ip = root.field("impact");
+        for (field, name) in [("projectile", &imp.projectile), ("target", &imp.target)] {
+            let solid = scene
+                .bodies
+                .iter()
+                .any(|b| matches!(b, Body::Solid(s) if s.name == *name));
+            if !solid {
+                c.fail(
+                    ip.field(field),
+                    format!("'{name}' is not a solid body of this scene"),
+                );
+            }
+        }
+        if imp.projectile == imp.target {
+            c.fail(
+                ip.field("target"),
+                "the target must be another body than the projectile",
+            );
+        }
+        if let Some(b) = imp.section_bin {
+            c.positive(ip.field("section_bin"), "section bin (m)", b);
         }
     }
 
@@ -511,6 +563,41 @@ fn check_region(c: &mut Checker, p: FieldPath, region: &Region) {
             c.fail(
                 p.field("max"),
                 format!("region max {max:?} is below its min {min:?}"),
+            );
+        }
+    }
+}
+
+/// Element size against the shape's size (the cell count) and the rotation of the prism
+/// and polyhedron meshes.
+fn check_particle_mesh(
+    c: &mut Checker,
+    p: &FieldPath,
+    element_size: f64,
+    size: f64,
+    rotation: &Option<crate::scene::schema::Rotation>,
+) {
+    if element_size > 0.0
+        && size > 0.0
+        && (size / element_size).powi(3) > MAX_ELEMENTS_PER_BODY / 80.0
+    {
+        c.fail(
+            p.field("element_size"),
+            format!("element size {element_size} is too small for a body {size} m across (over {MAX_ELEMENTS_PER_BODY:.0e} elements)"),
+        );
+    }
+    if let Some(r) = rotation {
+        let a = components(r.axis);
+        if !(a.iter().map(|v| v * v).sum::<f64>() > 0.0 && a.iter().all(|v| v.is_finite())) {
+            c.fail(
+                p.field("rotation").field("axis"),
+                "rotation axis must be a finite non-zero vector",
+            );
+        }
+        if !r.angle_deg.is_finite() {
+            c.fail(
+                p.field("rotation").field("angle_deg"),
+                "rotation angle must be finite",
             );
         }
     }
@@ -586,6 +673,64 @@ fn check_mesh(c: &mut Checker, p: FieldPath, mesh: &Mesh) {
                     );
                 }
             }
+        }
+        Mesh::TrapezoidalPrism {
+            centre,
+            base_length,
+            top_length,
+            height,
+            depth,
+            element_size,
+            rotation,
+        } => {
+            c.finite3(p.field("centre"), "centre", *centre);
+            for (name, v) in [
+                ("base_length", base_length),
+                ("height", height),
+                ("depth", depth),
+                ("element_size", element_size),
+            ] {
+                c.positive(p.field(name), "length (m)", *v);
+            }
+            if !(*top_length > 0.0 && top_length <= base_length) {
+                c.fail(
+                    p.field("top_length"),
+                    format!(
+                        "top length must lie in (0, base_length = {base_length}], got {top_length}"
+                    ),
+                );
+            }
+            check_particle_mesh(
+                c,
+                &p,
+                *element_size,
+                base_length.max(*height).max(*depth),
+                rotation,
+            );
+        }
+        Mesh::TriangularPrism {
+            centre,
+            side,
+            depth,
+            element_size,
+            rotation,
+        } => {
+            c.finite3(p.field("centre"), "centre", *centre);
+            c.positive(p.field("side"), "side (m)", *side);
+            c.positive(p.field("depth"), "depth (m)", *depth);
+            c.positive(p.field("element_size"), "element size (m)", *element_size);
+            check_particle_mesh(c, &p, *element_size, side.max(*depth), rotation);
+        }
+        Mesh::Icosahedron {
+            centre,
+            edge,
+            element_size,
+            rotation,
+        } => {
+            c.finite3(p.field("centre"), "centre", *centre);
+            c.positive(p.field("edge"), "edge (m)", *edge);
+            c.positive(p.field("element_size"), "element size (m)", *element_size);
+            check_particle_mesh(c, &p, *element_size, *edge, rotation);
         }
         Mesh::Sphere {
             centre,
@@ -814,6 +959,18 @@ fn check_fluid_body(c: &mut Checker, p: FieldPath, f: &FluidBody, scene: &Scene)
             p.field("hydrostatic"),
             "a hydrostatic start needs the scene's gravity",
         );
+    }
+    for (i, name) in f.clear_around.iter().enumerate() {
+        let solid = scene
+            .bodies
+            .iter()
+            .any(|b| matches!(b, Body::Solid(s) if s.name == *name));
+        if !solid {
+            c.fail(
+                p.field("clear_around").index(i),
+                format!("'{name}' is not a solid body of this scene"),
+            );
+        }
     }
     let mut seen = HashSet::new();
     for (i, a) in f.symmetry.iter().enumerate() {

@@ -16,6 +16,8 @@
 //! the impact point); kerf accumulates no damage below `triaxiality_cutoff` (default -1/3,
 //! the cut-off of Bao and Wierzbicki, 2005: no ductile fracture under higher compression)
 //! nor where `eps_f <= 0`, so a compressed element is never deleted by the sign of `eps_f`.
+//! Optionally `eps_f` has a floor (`failure_strain_floor`): with the cut-off moved down, the
+//! compressed material then fails after a plastic strain of at least the floor.
 
 use super::elastic::stress_work;
 use super::{MaterialInput, MieGruneisen, Moduli, SolidMaterial};
@@ -31,6 +33,10 @@ pub struct JohnsonCookDamage {
     pub d4: f64,
     /// No damage accumulates while the triaxiality is below this value.
     pub triaxiality_cutoff: f64,
+    /// Lower bound on the failure strain (0: none). With a floor, compressed material
+    /// accumulates damage at the floor's rate instead of at a failure strain that tends to
+    /// zero and turns negative (LS-DYNA's `EFMIN` of `*MAT_JOHNSON_COOK` plays this role).
+    pub failure_strain_floor: f64,
 }
 
 impl JohnsonCookDamage {
@@ -220,10 +226,12 @@ impl SolidMaterial for JohnsonCook {
                 0.0
             };
             if triaxiality >= dmg.triaxiality_cutoff {
-                let eps_f = dmg.failure_strain(
-                    triaxiality,
-                    state.plastic_strain_rate / self.reference_strain_rate,
-                );
+                let eps_f = dmg
+                    .failure_strain(
+                        triaxiality,
+                        state.plastic_strain_rate / self.reference_strain_rate,
+                    )
+                    .max(dmg.failure_strain_floor);
                 if eps_f > 0.0 {
                     state.damage += d_eps / eps_f;
                 }
@@ -272,6 +280,7 @@ mod tests {
                 d3: -1.9354,
                 d4: 0.0101,
                 triaxiality_cutoff: -1.0 / 3.0,
+                failure_strain_floor: 0.0,
             }),
         }
     }

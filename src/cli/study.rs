@@ -1,0 +1,221 @@
+//! `kerf study FILE`: run a parameter study (resumable), write its table and charts.
+//! `kerf converge CASE`: the same case at a ladder of resolutions, accuracy against cost.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::KerfError;
+use crate::plot::LineChart;
+use crate::record::reader::RunFile;
+use crate::scene::SceneFile;
+use crate::scene::schema::Channel;
+use crate::sim::{OutputTarget, SimOptions, Simulation};
+use crate::study::StudyFile;
+use crate::study::runner::{StudyOptions, run_study};
+
+pub fn study(
+    file: &Path,
+    out: Option<PathBuf>,
+    jobs: Option<usize>,
+    threads: Option<usize>,
+    limit: Option<usize>,
+    list: bool,
+) -> Result<i32, KerfError> {
+    let study = StudyFile::load(file)?;
+    if list {
+        for (g, n) in study.counts() {
+            println!("{n:>4}  {g}");
+        }
+        println!("{:>4}  cases in all", study.cases.len());
+        for c in &study.cases {
+            println!("  {}", c.id);
+        }
+        return Ok(0);
+    }
+    let mut opts = StudyOptions::default_for(file);
+    if let Some(d) = out {
+        opts.dir = d;
+    }
+    if let Some(j) = jobs {
+        opts.jobs = j.max(1);
+    }
+    if let Some(t) = threads {
+        opts.threads = t.max(1);
+    }
+    opts.limit = limit;
+    run_study(&study, &opts)?;
+    Ok(0)
+}
+
+/// One rung of the convergence ladder.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rung {
+    pub element_size_m: f64,
+    pub spacing_m: Option<f64>,
+    pub max_strain_energy_j: f64,
+    pub eroded_volume_m3: f64,
+    pub impact_speed_m_s: f64,
+    pub wall_time_s: f64,
+    pub steps: u64,
+}
+
+pub fn converge(
+    file: &Path,
+    sizes_um: &[f64],
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+) -> Result<i32, KerfError> {
+    let base = SceneFile::load(file)?;
+    let Some((case, _)) = base.awj.clone() else {
+        return Err(KerfError::Usage(format!(
+            "{}: kerf converge needs an AwjCase file",
+            file.display()
+        )));
+    };
+    if sizes_um.is_empty() || sizes_um.iter().any(|s| !(*s > 0.0)) {
+        return Err(KerfError::Usage(
+            "--sizes must list positive element sizes in um".into(),
+        ));
+    }
+    let dir =
+        out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_converge", base.stem())));
+    std::fs::create_dir_all(&dir).map_err(|e| KerfError::Io {
+        path: dir.clone(),
+        message: e.to_string(),
+    })?;
+    let ratio = case
+        .jet
+        .as_ref()
+        .map(|j| j.spacing / case.workpiece.element_size);
+    let mut rungs = Vec::new();
+    for &um in sizes_um {
+        let h = um * 1e-6;
+        let mut c = case.clone();
+        c.resolution_scale = 1.0;
+        c.workpiece.element_size = h;
+        c.workpiece.coarse_element_size = c.workpiece.coarse_element_size.max(h);
+        c.abrasive.element_size = h;
+        if let (Some(j), Some(r)) = (c.jet.as_mut(), ratio) {
+            j.spacing = h * r;
+        }
+        let mut scene = SceneFile::from_awj_case(&base.path, base.source.clone(), c)?;
+        scene.scene.output.channels = vec![Channel::Stats, Channel::Events];
+        let mcap = dir.join(format!("h{um}um.mcap"));
+        println!("element size {um} um ...");
+        let mut sim = Simulation::with_options(
+            scene,
+            SimOptions {
+                threads,
+                output: OutputTarget::File(mcap.clone()),
+            },
+        )?;
+        let r = sim.run(|_| {})?;
+        let run = RunFile::open(&mcap)?;
+        // Strain energy of the model: the solids' internal energy, largest over the run.
+        let max_strain = run
+            .stats
+            .iter()
+            .map(|s| s.bodies.iter().map(|b| b.internal_energy_j).sum::<f64>())
+            .fold(0.0, f64::max);
+        let imp = r.impact.as_ref();
+        let rung = Rung {
+            element_size_m: h,
+            spacing_m: ratio.map(|q| q * h),
+            max_strain_energy_j: max_strain,
+            eroded_volume_m3: imp.map_or(f64::NAN, |i| i.eroded_volume_m3),
+            impact_speed_m_s: imp.and_then(|i| i.impact_speed_m_s).unwrap_or(f64::NAN),
+            wall_time_s: r.wall_time_s,
+            steps: r.steps,
+        };
+        println!(
+            "  {} steps, {:.1} s: max strain energy {:.4e} J, eroded {:.4e} m^3, impact {:.2} m/s",
+            rung.steps,
+            rung.wall_time_s,
+            rung.max_strain_energy_j,
+            rung.eroded_volume_m3,
+            rung.impact_speed_m_s
+        );
+        rungs.push(rung);
+    }
+    write_convergence(&rungs, &dir)?;
+    println!(
+        "table {}, chart {}",
+        dir.join("converge.csv").display(),
+        dir.join("converge.png").display()
+    );
+    Ok(0)
+}
+
+/// Relative change of each rung's figure to the finest rung's (%).
+pub fn relative_to_finest(rungs: &[Rung], f: impl Fn(&Rung) -> f64) -> Vec<f64> {
+    let finest = rungs
+        .iter()
+        .min_by(|a, b| a.element_size_m.total_cmp(&b.element_size_m))
+        .map(&f)
+        .unwrap_or(f64::NAN);
+    rungs
+        .iter()
+        .map(|r| {
+            if finest == 0.0 && f(r) == 0.0 {
+                0.0
+            } else {
+                100.0 * (f(r) - finest) / finest.abs()
+            }
+        })
+        .collect()
+}
+
+fn write_convergence(rungs: &[Rung], dir: &Path) -> Result<(), KerfError> {
+    let strain = relative_to_finest(rungs, |r| r.max_strain_energy_j);
+    let eroded = relative_to_finest(rungs, |r| r.eroded_volume_m3);
+    let speed = relative_to_finest(rungs, |r| r.impact_speed_m_s);
+    let mut csv = String::from(
+        "element_size_m,spacing_m,steps,wall_time_s,max_strain_energy_j,eroded_volume_m3,impact_speed_m_s,\
+         strain_energy_change_pct,eroded_volume_change_pct,impact_speed_change_pct\n",
+    );
+    for (i, r) in rungs.iter().enumerate() {
+        csv.push_str(&format!(
+            "{:e},{},{},{:.3},{:e},{:e},{:e},{:.3},{:.3},{:.3}\n",
+            r.element_size_m,
+            r.spacing_m.map_or(String::new(), |s| format!("{s:e}")),
+            r.steps,
+            r.wall_time_s,
+            r.max_strain_energy_j,
+            r.eroded_volume_m3,
+            r.impact_speed_m_s,
+            strain[i],
+            eroded[i],
+            speed[i]
+        ));
+    }
+    let path = dir.join("converge.csv");
+    std::fs::write(&path, csv).map_err(|e| KerfError::Io {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let line = |name: &str, v: &[f64]| {
+        (
+            name.to_string(),
+            rungs
+                .iter()
+                .zip(v)
+                .map(|(r, y)| (r.wall_time_s, *y))
+                .collect::<Vec<_>>(),
+        )
+    };
+    let chart = LineChart {
+        title: "accuracy against cost (points: element sizes, finest = reference)".into(),
+        x_label: "wall time per run (s)".into(),
+        y_label: "change relative to the finest (%)".into(),
+        log_x: true,
+        series: vec![
+            line("max strain energy", &strain),
+            line("eroded volume", &eroded),
+            line("impact velocity", &speed),
+        ],
+    };
+    let png = dir.join("converge.png");
+    chart.render().save_png(&png).map_err(|e| KerfError::Io {
+        path: png,
+        message: e.to_string(),
+    })
+}

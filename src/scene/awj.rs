@@ -1,0 +1,893 @@
+//! The abrasive-waterjet single-particle case (`AwjCase(..)` scene files): what an AWJ
+//! engineer says - pump pressure, momentum-loss coefficient, abrasive load ratio, impact
+//! angle, the particle's place in the jet, traverse speed - expanded into an ordinary
+//! [`Scene`] of a workpiece, an abrasive particle and a water jet (MODEL.md).
+//!
+//! Frame: the impact point of a normal jet is the origin of the workpiece's top face
+//! (`y = 0`), x is the traverse direction, y vertical. The jet axis lies in the x-y plane,
+//! tilted from the surface by the impact angle theta: its flow direction is
+//! `u = (cos theta, -sin theta, 0)`, so a tilted jet flows toward +x ("leans" toward +x).
+//! **Radial position** `R_p` is measured from the jet axis along `e_r = (sin theta, cos theta, 0)`,
+//! perpendicular to the axis in the plane of the tilt: positive `R_p` is on the +x side, the
+//! side toward which the tilted jet leans; negative on the other. **Vertical distance** `d`
+//! is the vertical gap between the particle's lowest point and the top face.
+//!
+//! Speeds: Bernoulli `v_w = phi sqrt(2 P / rho_w)`; momentum transfer
+//! `v_a = (r^2 - 1.57 r + 0.8861) v_w` (r the abrasive-to-water mass-flow ratio).
+//!
+//! What is modelled (no more than the case needs):
+//! - the workpiece is a graded box: `element_size` only in the impact zone, centred under
+//!   the particle's straight path, growing by `growth_ratio` per cell to `coarse_element_size`;
+//! - the jet is trimmed to the water that can act on the impact zone within the run's
+//!   maximum time `T` (see [`trimmed_jet_length`]); no jet: no SPH stages at all;
+//! - `resolution_scale` multiplies every element size and the particle spacing, for quick
+//!   looks (3 gives 60 um elements).
+
+use std::collections::BTreeMap;
+
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+use super::locate::FieldPath;
+use super::schema::*;
+use super::validate::Issue;
+
+/// An `AwjCase(..)` file.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct AwjCase {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub materials: BTreeMap<String, Material>,
+    pub workpiece: Workpiece,
+    pub abrasive: Abrasive,
+    /// The water jet; leave out (or `None`) for the particle alone.
+    #[serde(default)]
+    pub jet: Option<Jet>,
+    pub jet_speed: JetSpeed,
+    pub abrasive_speed: AbrasiveSpeed,
+    /// Impact angle theta between the jet axis and the surface (deg, 90 = normal).
+    #[serde(default = "default_angle")]
+    pub impact_angle_deg: f64,
+    /// Vertical gap between the particle's lowest point and the top face (m).
+    pub vertical_distance: f64,
+    /// Offset of the particle from the jet axis (m), sign as in the module docs.
+    #[serde(default)]
+    pub radial_position: f64,
+    /// Speed of the workpiece along +x (m/s): its bottom face is driven at it.
+    #[serde(default)]
+    pub traverse_speed: f64,
+    /// Abrasive-workpiece contact (the reference uses friction 0.1).
+    #[serde(default)]
+    pub contact: Contact,
+    /// Factor on every element size and the particle spacing (1: as written).
+    #[serde(default = "default_scale")]
+    pub resolution_scale: f64,
+    #[serde(default)]
+    pub time: AwjTime,
+    #[serde(default)]
+    pub sph: Sph,
+    #[serde(default)]
+    pub output: Output,
+    #[serde(default)]
+    pub diagnostics: Diagnostics,
+}
+
+fn default_angle() -> f64 {
+    90.0
+}
+
+fn default_scale() -> f64 {
+    1.0
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Workpiece {
+    pub material: String,
+    /// Box size along x, y (depth below the top face) and z (m).
+    pub size: Vec3,
+    /// The refined impact zone at the top face, centred under the particle's path (m).
+    pub impact_zone: Vec3,
+    /// Element size in the impact zone (m).
+    pub element_size: f64,
+    /// Largest element size outside it (m).
+    pub coarse_element_size: f64,
+    #[serde(default = "default_growth")]
+    pub growth_ratio: f64,
+    #[serde(default)]
+    pub hourglass: Hourglass,
+    #[serde(default)]
+    pub erosion: Erosion,
+}
+
+fn default_growth() -> f64 {
+    1.2
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Abrasive {
+    pub material: String,
+    pub shape: Shape,
+    /// Element size (m).
+    pub element_size: f64,
+    /// Diameter of the sphere whose volume the shapes take where a size is left out (the
+    /// abrasive mesh size: #80 is 180 um).
+    #[serde(default = "default_nominal")]
+    pub nominal_diameter: f64,
+    /// Turn of the shape's leading frame (before it tilts with the jet). Default none.
+    #[serde(default)]
+    pub rotation: Option<Rotation>,
+    #[serde(default)]
+    pub hourglass: Hourglass,
+}
+
+fn default_nominal() -> f64 {
+    180e-6
+}
+
+/// The particle shapes of MODEL.md. Each leads with a sharp feature (see `mesh::polyhedron`).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Shape {
+    /// Diameter default: the nominal diameter.
+    Sphere {
+        #[serde(default)]
+        diameter: Option<f64>,
+    },
+    /// Top length default: the one that gives the nominal sphere's volume.
+    TrapezoidalPrism {
+        base_length: f64,
+        height: f64,
+        depth: f64,
+        #[serde(default)]
+        top_length: Option<f64>,
+    },
+    TriangularPrism {
+        side: f64,
+        depth: f64,
+    },
+    Icosahedron {
+        edge: f64,
+    },
+}
+
+impl Shape {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Shape::Sphere { .. } => "sphere",
+            Shape::TrapezoidalPrism { .. } => "trapezoidal",
+            Shape::TriangularPrism { .. } => "triangular",
+            Shape::Icosahedron { .. } => "icosahedral",
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Jet {
+    /// Name of a `Fluid` material.
+    pub material: String,
+    /// m
+    pub diameter: f64,
+    /// Length of the jet behind its front (m); the front starts half a spacing above the
+    /// top face, so the stagnation zone forms from the start.
+    pub length: f64,
+    /// Particle spacing (m).
+    pub spacing: f64,
+    /// Trim the jet to the water that can act within the maximum time (default true).
+    #[serde(default = "default_true")]
+    pub trim: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum JetSpeed {
+    /// `v_w = phi sqrt(2 P / rho_w)`: pump pressure P (Pa), momentum-loss coefficient phi.
+    Bernoulli {
+        pump_pressure: f64,
+        momentum_loss: f64,
+    },
+    /// m/s
+    Given(f64),
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum AbrasiveSpeed {
+    /// `v_a = (r^2 - 1.57 r + 0.8861) v_w`, r the abrasive-to-water mass-flow ratio.
+    MomentumTransfer { load_ratio: f64 },
+    /// m/s
+    Given(f64),
+}
+
+/// Run length and the stop rule.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AwjTime {
+    /// Maximum simulated time (s). Default: 1.5 times the time to reach the surface along
+    /// the path at the abrasive speed, plus 0.5 us for the contact.
+    #[serde(default)]
+    pub max_time: Option<f64>,
+    /// Rebound: out of contact this long, moving away (s).
+    #[serde(default = "default_rebound_delay")]
+    pub rebound_delay: f64,
+    /// Settled: kinetic energy within `settle_tolerance` of the impact kinetic energy over
+    /// this window after contact (s).
+    #[serde(default = "default_settle_window")]
+    pub settle_window: f64,
+    #[serde(default = "default_settle_tolerance")]
+    pub settle_tolerance: f64,
+    /// Stop after this many steps (timing samples). Default none.
+    #[serde(default)]
+    pub max_steps: Option<u64>,
+}
+
+fn default_rebound_delay() -> f64 {
+    20e-9
+}
+
+fn default_settle_window() -> f64 {
+    50e-9
+}
+
+fn default_settle_tolerance() -> f64 {
+    0.01
+}
+
+impl Default for AwjTime {
+    fn default() -> Self {
+        Self {
+            max_time: None,
+            rebound_delay: default_rebound_delay(),
+            settle_window: default_settle_window(),
+            settle_tolerance: default_settle_tolerance(),
+            max_steps: None,
+        }
+    }
+}
+
+/// Bernoulli jet speed (m/s).
+pub fn bernoulli_speed(pump_pressure_pa: f64, momentum_loss: f64, water_density: f64) -> f64 {
+    momentum_loss * (2.0 * pump_pressure_pa / water_density).sqrt()
+}
+
+/// Momentum-transfer abrasive speed (m/s).
+pub fn momentum_transfer_speed(load_ratio: f64, jet_speed: f64) -> f64 {
+    (load_ratio * load_ratio - 1.57 * load_ratio + 0.8861) * jet_speed
+}
+
+/// The jet length that can act on the impact zone within `max_time`: a disturbance made at
+/// the front at t = 0 runs up the jet at `c0 - v` (lab frame) and meets water that started
+/// `l` behind the front at `l / c0`; the release from a free tail there runs back down at
+/// `c0 + v` and reaches the front at `2 l / (c0 + v)`. Water further back than
+/// `l = T (c0 + v) / 2` cannot change anything at the front before `T`; water moving at `v`
+/// from that far back does not reach it either (`v < (c0 + v) / 2` as `v < c0`).
+pub fn trimmed_jet_length(max_time: f64, jet_speed: f64, sound_speed: f64) -> f64 {
+    0.5 * max_time * (sound_speed + jet_speed)
+}
+
+/// The values an AWJ case derives (what `kerf check` prints).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Derived {
+    pub jet_speed_m_s: f64,
+    pub abrasive_speed_m_s: f64,
+    /// Path from the particle's lowest point to the top face along the jet (m).
+    pub path_length_m: f64,
+    pub time_to_contact_s: f64,
+    pub max_time_s: f64,
+    pub particle_centre_m: DVec3,
+    /// Where the straight path meets the top face (the centre of the impact zone).
+    pub predicted_impact_m: DVec3,
+    pub particle_volume_m3: f64,
+    pub nominal_volume_m3: f64,
+    /// Jet length modelled and the trim rule's length (m).
+    pub jet_length_m: Option<f64>,
+    pub jet_trim_length_m: Option<f64>,
+    pub top_length_m: Option<f64>,
+}
+
+impl AwjCase {
+    fn water_density(&self) -> Option<f64> {
+        let jet = self.jet.as_ref()?;
+        match self.materials.get(&jet.material)? {
+            Material::Fluid { density, .. } => Some(*density),
+            _ => None,
+        }
+    }
+
+    fn water_sound_speed(&self) -> Option<f64> {
+        let jet = self.jet.as_ref()?;
+        match self.materials.get(&jet.material)? {
+            Material::Fluid { eos, .. } => Some(match eos {
+                FluidEos::MieGruneisen { sound_speed, .. } | FluidEos::Tait { sound_speed, .. } => {
+                    *sound_speed
+                }
+            }),
+            _ => None,
+        }
+    }
+
+    /// Problems with the case's own fields (the expanded scene is validated as a scene).
+    pub fn validate(&self) -> Vec<Issue> {
+        let root = FieldPath::root();
+        let mut issues = Vec::new();
+        let mut fail = |path: FieldPath, message: String| issues.push(Issue { path, message });
+        let positive = |v: f64| v > 0.0 && v.is_finite();
+        let solid = |name: &str| {
+            matches!(
+                self.materials.get(name),
+                Some(Material::Elastic { .. } | Material::JohnsonCook { .. })
+            )
+        };
+        let w = &self.workpiece;
+        let wp = root.field("workpiece");
+        if !solid(&w.material) {
+            fail(
+                wp.field("material"),
+                format!("'{}' is not a solid material of this file", w.material),
+            );
+        }
+        let (size, zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
+        if !(size.min_element() > 0.0 && size.is_finite()) {
+            fail(
+                wp.field("size"),
+                format!(
+                    "workpiece size must be positive on every axis, got {:?}",
+                    w.size
+                ),
+            );
+        }
+        if !(zone.min_element() > 0.0 && zone.cmple(size).all()) {
+            fail(
+                wp.field("impact_zone"),
+                format!(
+                    "the impact zone {:?} must be positive and fit in the workpiece {:?}",
+                    w.impact_zone, w.size
+                ),
+            );
+        }
+        for (f, v) in [
+            ("element_size", w.element_size),
+            ("coarse_element_size", w.coarse_element_size),
+        ] {
+            if !positive(v) {
+                fail(wp.field(f), format!("{f} must be positive (m), got {v}"));
+            }
+        }
+        if w.coarse_element_size < w.element_size {
+            fail(
+                wp.field("coarse_element_size"),
+                format!(
+                    "coarse element size {} is smaller than the impact zone's {}",
+                    w.coarse_element_size, w.element_size
+                ),
+            );
+        }
+        let a = &self.abrasive;
+        let ap = root.field("abrasive");
+        if !solid(&a.material) {
+            fail(
+                ap.field("material"),
+                format!("'{}' is not a solid material of this file", a.material),
+            );
+        }
+        if !positive(a.element_size) {
+            fail(
+                ap.field("element_size"),
+                format!("element size must be positive (m), got {}", a.element_size),
+            );
+        }
+        if !positive(a.nominal_diameter) {
+            fail(
+                ap.field("nominal_diameter"),
+                format!(
+                    "nominal diameter must be positive (m), got {}",
+                    a.nominal_diameter
+                ),
+            );
+        }
+        let sp = ap.field("shape");
+        let dims: Vec<(&str, f64)> = match a.shape {
+            Shape::Sphere { diameter } => {
+                diameter.map(|d| vec![("diameter", d)]).unwrap_or_default()
+            }
+            Shape::TrapezoidalPrism {
+                base_length,
+                height,
+                depth,
+                top_length,
+            } => {
+                let mut v = vec![
+                    ("base_length", base_length),
+                    ("height", height),
+                    ("depth", depth),
+                ];
+                if let Some(t) = top_length {
+                    v.push(("top_length", t));
+                }
+                v
+            }
+            Shape::TriangularPrism { side, depth } => vec![("side", side), ("depth", depth)],
+            Shape::Icosahedron { edge } => vec![("edge", edge)],
+        };
+        for (f, v) in dims {
+            if !positive(v) {
+                fail(sp.field(f), format!("{f} must be positive (m), got {v}"));
+            }
+        }
+        if let Shape::TrapezoidalPrism {
+            base_length,
+            height,
+            depth,
+            top_length: None,
+        } = a.shape
+        {
+            let top = self.top_length(base_length, height, depth);
+            if !(top > 0.0 && top <= base_length) {
+                fail(
+                    sp.clone(),
+                    format!(
+                        "no top length in (0, {base_length}] gives the nominal sphere's volume (it would be {top:.4e} m); give top_length"
+                    ),
+                );
+            }
+        }
+        match self.jet_speed {
+            JetSpeed::Bernoulli {
+                pump_pressure,
+                momentum_loss,
+            } => {
+                let p = root.field("jet_speed");
+                if !positive(pump_pressure) {
+                    fail(
+                        p.field("pump_pressure"),
+                        format!("pump pressure must be positive (Pa), got {pump_pressure}"),
+                    );
+                }
+                if !(momentum_loss > 0.0 && momentum_loss <= 1.0) {
+                    fail(
+                        p.field("momentum_loss"),
+                        format!(
+                            "momentum-loss coefficient must lie in (0, 1] (typically 0.88-0.95), got {momentum_loss}"
+                        ),
+                    );
+                }
+                if self.jet.is_some() && self.water_density().is_none() {
+                    fail(
+                        root.field("jet").field("material"),
+                        "the jet's material must be a Fluid of this file".into(),
+                    );
+                }
+                if self.jet.is_none()
+                    && !self
+                        .materials
+                        .values()
+                        .any(|m| matches!(m, Material::Fluid { .. }))
+                {
+                    fail(
+                        p.clone(),
+                        "Bernoulli needs the water's density: keep a Fluid material in the file"
+                            .into(),
+                    );
+                }
+            }
+            JetSpeed::Given(v) => {
+                if !positive(v) {
+                    fail(
+                        root.field("jet_speed"),
+                        format!("jet speed must be positive (m/s), got {v}"),
+                    );
+                }
+            }
+        }
+        match self.abrasive_speed {
+            AbrasiveSpeed::MomentumTransfer { load_ratio } => {
+                if !(load_ratio >= 0.0
+                    && momentum_transfer_speed(load_ratio, 1.0) > 0.0
+                    && load_ratio < 0.785)
+                {
+                    fail(
+                        root.field("abrasive_speed").field("load_ratio"),
+                        format!(
+                            "load ratio must lie in [0, 0.785) (the relation's range of falling speed), got {load_ratio}"
+                        ),
+                    );
+                }
+            }
+            AbrasiveSpeed::Given(v) => {
+                if !positive(v) {
+                    fail(
+                        root.field("abrasive_speed"),
+                        format!("abrasive speed must be positive (m/s), got {v}"),
+                    );
+                }
+            }
+        }
+        if !(self.impact_angle_deg > 0.0 && self.impact_angle_deg <= 90.0) {
+            fail(
+                root.field("impact_angle_deg"),
+                format!(
+                    "impact angle must lie in (0, 90] degrees, got {}",
+                    self.impact_angle_deg
+                ),
+            );
+        }
+        if !positive(self.vertical_distance) {
+            fail(
+                root.field("vertical_distance"),
+                format!(
+                    "vertical distance must be positive (m), got {}",
+                    self.vertical_distance
+                ),
+            );
+        }
+        if let Some(jet) = &self.jet {
+            let jp = root.field("jet");
+            for (f, v) in [
+                ("diameter", jet.diameter),
+                ("length", jet.length),
+                ("spacing", jet.spacing),
+            ] {
+                if !positive(v) {
+                    fail(jp.field(f), format!("{f} must be positive (m), got {v}"));
+                }
+            }
+            if self.radial_position.abs() > 0.5 * jet.diameter {
+                fail(
+                    root.field("radial_position"),
+                    format!(
+                        "radial position {} m puts the particle outside the jet (radius {} m)",
+                        self.radial_position,
+                        0.5 * jet.diameter
+                    ),
+                );
+            }
+        }
+        if !self.radial_position.is_finite() {
+            fail(
+                root.field("radial_position"),
+                "radial position must be finite".into(),
+            );
+        }
+        if !(self.traverse_speed.is_finite() && self.traverse_speed.abs() < 100.0) {
+            fail(
+                root.field("traverse_speed"),
+                format!(
+                    "traverse speed must be finite and below 100 m/s, got {}",
+                    self.traverse_speed
+                ),
+            );
+        }
+        if !(self.resolution_scale > 0.0 && self.resolution_scale <= 10.0) {
+            fail(
+                root.field("resolution_scale"),
+                format!(
+                    "resolution scale must lie in (0, 10], got {}",
+                    self.resolution_scale
+                ),
+            );
+        }
+        let tp = root.field("time");
+        if let Some(t) = self.time.max_time
+            && !positive(t)
+        {
+            fail(
+                tp.field("max_time"),
+                format!("max time must be positive (s), got {t}"),
+            );
+        }
+        for (f, v) in [
+            ("settle_window", self.time.settle_window),
+            ("settle_tolerance", self.time.settle_tolerance),
+        ] {
+            if !positive(v) {
+                fail(tp.field(f), format!("{f} must be positive, got {v}"));
+            }
+        }
+        if !(self.time.rebound_delay >= 0.0) {
+            fail(
+                tp.field("rebound_delay"),
+                "rebound delay must be at least 0 (s)".into(),
+            );
+        }
+        issues
+    }
+
+    fn top_length(&self, base: f64, height: f64, depth: f64) -> f64 {
+        2.0 * self.nominal_volume() / (height * depth) - base
+    }
+
+    fn nominal_volume(&self) -> f64 {
+        std::f64::consts::PI / 6.0 * self.abrasive.nominal_diameter.powi(3)
+    }
+
+    pub fn jet_speed(&self) -> f64 {
+        match self.jet_speed {
+            JetSpeed::Bernoulli {
+                pump_pressure,
+                momentum_loss,
+            } => {
+                let rho = self.water_density().or_else(|| {
+                    self.materials.values().find_map(|m| match m {
+                        Material::Fluid { density, .. } => Some(*density),
+                        _ => None,
+                    })
+                });
+                bernoulli_speed(pump_pressure, momentum_loss, rho.unwrap_or(f64::NAN))
+            }
+            JetSpeed::Given(v) => v,
+        }
+    }
+
+    pub fn abrasive_speed(&self) -> f64 {
+        match self.abrasive_speed {
+            AbrasiveSpeed::MomentumTransfer { load_ratio } => {
+                momentum_transfer_speed(load_ratio, self.jet_speed())
+            }
+            AbrasiveSpeed::Given(v) => v,
+        }
+    }
+
+    /// The particle's mesh generator centred at `centre`, turned by `rotation`.
+    fn abrasive_mesh(&self, centre: DVec3, rotation: DQuat) -> Mesh {
+        let h = self.abrasive.element_size * self.resolution_scale;
+        let rot = |q: DQuat| {
+            let (axis, angle) = q.to_axis_angle();
+            Some(Rotation {
+                axis: axis.into(),
+                angle_deg: angle.to_degrees(),
+            })
+        };
+        let c = (centre.x, centre.y, centre.z);
+        match self.abrasive.shape {
+            Shape::Sphere { diameter } => Mesh::Sphere {
+                centre: c,
+                radius: 0.5 * diameter.unwrap_or(self.abrasive.nominal_diameter),
+                element_size: h,
+                core_fraction: 0.4,
+                symmetry: Vec::new(),
+                refine_toward: None,
+            },
+            Shape::TrapezoidalPrism {
+                base_length,
+                height,
+                depth,
+                top_length,
+            } => Mesh::TrapezoidalPrism {
+                centre: c,
+                base_length,
+                top_length: top_length
+                    .unwrap_or_else(|| self.top_length(base_length, height, depth)),
+                height,
+                depth,
+                element_size: h,
+                rotation: rot(rotation),
+            },
+            Shape::TriangularPrism { side, depth } => Mesh::TriangularPrism {
+                centre: c,
+                side,
+                depth,
+                element_size: h,
+                rotation: rot(rotation),
+            },
+            Shape::Icosahedron { edge } => Mesh::Icosahedron {
+                centre: c,
+                edge,
+                element_size: h,
+                rotation: rot(rotation),
+            },
+        }
+    }
+
+    /// The ordinary scene this case describes, and the values derived on the way. Call
+    /// after [`AwjCase::validate`] found nothing.
+    pub fn expand(&self) -> (Scene, Derived) {
+        let theta = self.impact_angle_deg.to_radians();
+        let u = DVec3::new(theta.cos(), -theta.sin(), 0.0);
+        let e_r = DVec3::new(theta.sin(), theta.cos(), 0.0);
+        let v_w = self.jet_speed();
+        let v_a = self.abrasive_speed();
+        // The particle tilts with the jet: its leading frame's -y turns onto u.
+        let tilt = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2 - theta);
+        let rotation = tilt * self.abrasive.rotation.map_or(DQuat::IDENTITY, |r| r.quat());
+        let probe = super::spawn::build_mesh(&self.abrasive_mesh(DVec3::ZERO, rotation)).0;
+        let particle_volume = probe.volume();
+        let lowest = probe
+            .nodes
+            .iter()
+            .copied()
+            .min_by(|a, b| a.y.total_cmp(&b.y))
+            .unwrap_or_default();
+        // Centre on the line R_p e_r - s u with the lowest point at y = d.
+        let c_y = self.vertical_distance - lowest.y;
+        let s = (c_y - self.radial_position * theta.cos()) / theta.sin();
+        let centre = self.radial_position * e_r - s * u;
+        let low = centre + lowest;
+        let path = low.y / theta.sin();
+        let predicted = low + path * u;
+        let time_to_contact = path / v_a;
+        let max_time = self.time.max_time.unwrap_or(1.5 * time_to_contact + 0.5e-6);
+
+        let w = &self.workpiece;
+        let k = self.resolution_scale;
+        let (size, zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
+        let mid = DVec3::new(predicted.x, 0.0, predicted.z);
+        let tuple = |v: DVec3| (v.x, v.y, v.z);
+        let wp_min = mid + DVec3::new(-0.5 * size.x, -size.y, -0.5 * size.z);
+        let wp_max = mid + DVec3::new(0.5 * size.x, 0.0, 0.5 * size.z);
+        let mut bodies = vec![
+            Body::Solid(SolidBody {
+                name: "workpiece".into(),
+                material: w.material.clone(),
+                mesh: Mesh::Box {
+                    min: tuple(wp_min),
+                    max: tuple(wp_max),
+                    element_size: w.coarse_element_size * k,
+                    refined: Some(RefinedZone {
+                        min: tuple(mid + DVec3::new(-0.5 * zone.x, -zone.y, -0.5 * zone.z)),
+                        max: tuple(mid + DVec3::new(0.5 * zone.x, 0.0, 0.5 * zone.z)),
+                        element_size: w.element_size * k,
+                    }),
+                    growth_ratio: w.growth_ratio,
+                },
+                velocity: (self.traverse_speed, 0.0, 0.0),
+                hourglass: w.hourglass,
+                bulk_viscosity: BulkViscosity::default(),
+                erosion: w.erosion,
+                mass_scaling: 1.0,
+            }),
+            Body::Solid(SolidBody {
+                name: "abrasive".into(),
+                material: self.abrasive.material.clone(),
+                mesh: self.abrasive_mesh(centre, rotation),
+                velocity: tuple(v_a * u),
+                hourglass: self.abrasive.hourglass,
+                bulk_viscosity: BulkViscosity::default(),
+                erosion: Erosion::default(),
+                mass_scaling: 1.0,
+            }),
+        ];
+        let mut derived = Derived {
+            jet_speed_m_s: v_w,
+            abrasive_speed_m_s: v_a,
+            path_length_m: path,
+            time_to_contact_s: time_to_contact,
+            max_time_s: max_time,
+            particle_centre_m: centre,
+            predicted_impact_m: predicted,
+            particle_volume_m3: particle_volume,
+            nominal_volume_m3: self.nominal_volume(),
+            top_length_m: match self.abrasive.shape {
+                Shape::TrapezoidalPrism {
+                    base_length,
+                    height,
+                    depth,
+                    top_length,
+                } => {
+                    Some(top_length.unwrap_or_else(|| self.top_length(base_length, height, depth)))
+                }
+                _ => None,
+            },
+            ..Default::default()
+        };
+        if let Some(jet) = &self.jet {
+            let spacing = jet.spacing * k;
+            let radius = 0.5 * jet.diameter;
+            // Front disc: its lowest point half a spacing above the top face.
+            let gap = 0.5 * spacing;
+            let t0 = (gap + radius * theta.cos()) / theta.sin();
+            let front = -t0 * u;
+            let trim = trimmed_jet_length(max_time, v_w, self.water_sound_speed().unwrap_or(0.0));
+            // Always reach past the particle's far side, with room for a kernel support.
+            let extent = probe.nodes.iter().map(|p| p.length()).fold(0.0, f64::max);
+            let behind_particle = (centre - front).dot(-u) + extent + 4.0 * spacing;
+            let length = if jet.trim {
+                jet.length.min(trim.max(behind_particle))
+            } else {
+                jet.length
+            };
+            derived.jet_length_m = Some(length);
+            derived.jet_trim_length_m = Some(trim);
+            bodies.push(Body::Fluid(FluidBody {
+                name: "jet".into(),
+                material: jet.material.clone(),
+                shape: FluidShape::Cylinder {
+                    base: tuple(front),
+                    axis: tuple(-u),
+                    diameter: jet.diameter,
+                    length,
+                },
+                spacing,
+                velocity: tuple(v_w * u),
+                hydrostatic: false,
+                pressure: 0.0,
+                symmetry: Vec::new(),
+                clear_around: vec!["abrasive".into()],
+            }));
+        }
+        let driven = if self.traverse_speed == 0.0 {
+            Dof::Fixed
+        } else {
+            Dof::Velocity(self.traverse_speed)
+        };
+        let bottom = wp_min.y;
+        let scene = Scene {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            materials: self.materials.clone(),
+            bodies,
+            boundary_conditions: vec![BoundaryCondition {
+                body: "workpiece".into(),
+                region: Region::Box {
+                    min: (-1.0, bottom, -1.0),
+                    max: (1.0, bottom, 1.0),
+                },
+                x: driven,
+                y: Dof::Fixed,
+                z: Dof::Fixed,
+            }],
+            loads: Vec::new(),
+            walls: Vec::new(),
+            gravity: (0.0, 0.0, 0.0),
+            periodic: Vec::new(),
+            sph: self.sph,
+            contact: self.contact,
+            time: Time {
+                end_time: max_time,
+                safety_factor: TimeStepControl::default().safety_factor,
+                fixed_dt: None,
+                allow_unstable_dt: false,
+                max_steps: self.time.max_steps,
+                stop_when: vec![StopRule::ImpactOver {
+                    rebound_delay: self.time.rebound_delay,
+                    window: self.time.settle_window,
+                    tolerance: self.time.settle_tolerance,
+                }],
+            },
+            output: self.output.clone(),
+            diagnostics: self.diagnostics,
+            impact: Some(ImpactSpec {
+                projectile: "abrasive".into(),
+                target: "workpiece".into(),
+                section_bin: Some(w.element_size * k),
+            }),
+        };
+        (scene, derived)
+    }
+}
+
+use kerf_systems::resources::TimeStepControl;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bernoulli_and_momentum_transfer_give_the_reference_speeds() {
+        // MODEL.md: 300 MPa, phi 0.93 -> 720.4 m/s; r ~ 0 -> 638.4 m/s. By hand:
+        // sqrt(2 * 300e6 / 1000) = 774.597; * 0.93 = 720.375; * 0.8861 = 638.32.
+        let v_w = bernoulli_speed(300e6, 0.93, 1000.0);
+        assert!((v_w - 720.375).abs() < 1e-3, "{v_w}");
+        assert!((momentum_transfer_speed(0.0, v_w) - 638.32).abs() < 1e-2);
+        // r = 0.2: 0.04 - 0.314 + 0.8861 = 0.6121.
+        assert!((momentum_transfer_speed(0.2, 1000.0) - 612.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_trim_rule_is_the_round_trip_of_a_release() {
+        // A signal from the front meets the water that started l behind it at l / c0; the
+        // release comes back at c0 + v: total 2 l / (c0 + v) = T.
+        let (t, v, c0) = (1.5e-6, 720.4, 1450.0);
+        let l = trimmed_jet_length(t, v, c0);
+        let meet = l / c0;
+        let back = (l - v * meet) / (c0 + v);
+        assert!((meet + back - t).abs() < 1e-18);
+    }
+}

@@ -1,0 +1,443 @@
+//! Parameter studies: a `Study(..)` file names a base AWJ case and groups of parameter
+//! levels; each group expands to the cartesian product of its levels (on top of its fixed
+//! settings), one case per combination. [`runner`] runs them (resumable), writes the
+//! results table and the charts the file asks for.
+//!
+//! ```ron
+//! Study(
+//!     name: "example",
+//!     base: "default.ron",
+//!     groups: [
+//!         (name: "distance", vary: [VerticalDistance([0.1e-3, 0.5e-3]), RadialPosition([0.0, 0.21e-3])]),
+//!         (name: "no jet", set: [Jet(false)]),
+//!     ],
+//! )
+//! ```
+
+pub mod runner;
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::scene::awj::{AwjCase, JetSpeed, Shape};
+use crate::scene::{FieldPath, LocatedIssue, SceneError, SourceMap, ron_options, syntax_error};
+
+/// A study file.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// The base case (an `AwjCase` file), relative to the study file.
+    pub base: String,
+    /// Settings applied to every case (e.g. a resolution for a quick look).
+    #[serde(default)]
+    pub set: Vec<Param>,
+    pub groups: Vec<Group>,
+    #[serde(default)]
+    pub charts: Vec<Chart>,
+    /// What each case records: `Results` (stats, events and results; default) or `Full`
+    /// (the base case's channels, snapshots included).
+    #[serde(default)]
+    pub record: Record,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+pub enum Record {
+    #[default]
+    Results,
+    Full,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Group {
+    pub name: String,
+    /// Fixed settings of the group's cases.
+    #[serde(default)]
+    pub set: Vec<Param>,
+    /// Levels; the group runs every combination.
+    #[serde(default)]
+    pub vary: Vec<Levels>,
+}
+
+/// One setting of a case.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+pub enum Param {
+    /// m
+    VerticalDistance(f64),
+    /// m
+    RadialPosition(f64),
+    /// deg
+    ImpactAngle(f64),
+    /// m/s
+    TraverseSpeed(f64),
+    /// Pa (Bernoulli jet speed only)
+    PumpPressure(f64),
+    /// With (true) or without (false) the water jet.
+    Jet(bool),
+    Shape(Shape),
+    ResolutionScale(f64),
+}
+
+/// The levels of one parameter.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub enum Levels {
+    VerticalDistance(Vec<f64>),
+    RadialPosition(Vec<f64>),
+    ImpactAngle(Vec<f64>),
+    TraverseSpeed(Vec<f64>),
+    PumpPressure(Vec<f64>),
+    Jet(Vec<bool>),
+    Shape(Vec<Shape>),
+    ResolutionScale(Vec<f64>),
+}
+
+/// Which parameter (chart axes, series and filters).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Hash)]
+pub enum ParamKind {
+    VerticalDistance,
+    RadialPosition,
+    ImpactAngle,
+    TraverseSpeed,
+    PumpPressure,
+    Jet,
+    Shape,
+    ResolutionScale,
+}
+
+/// A measured figure of a case.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+pub enum Metric {
+    ImpactSpeed,
+    ErodedVolume,
+    ReboundEnergy,
+    ImpactShift,
+    CraterDepth,
+    CraterWidth,
+    WallTime,
+}
+
+/// A chart: `y` against parameter `x` over the cases of `groups`, one line per value of
+/// `series` (and per group when there are several), keeping the cases that match `filter`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Chart {
+    /// File name (without `.png`).
+    pub name: String,
+    pub groups: Vec<String>,
+    pub x: ParamKind,
+    pub y: Metric,
+    #[serde(default)]
+    pub series: Option<ParamKind>,
+    #[serde(default)]
+    pub filter: Vec<Param>,
+    #[serde(default)]
+    pub log_x: bool,
+}
+
+impl Levels {
+    fn params(&self) -> Vec<Param> {
+        match self {
+            Levels::VerticalDistance(v) => v.iter().map(|x| Param::VerticalDistance(*x)).collect(),
+            Levels::RadialPosition(v) => v.iter().map(|x| Param::RadialPosition(*x)).collect(),
+            Levels::ImpactAngle(v) => v.iter().map(|x| Param::ImpactAngle(*x)).collect(),
+            Levels::TraverseSpeed(v) => v.iter().map(|x| Param::TraverseSpeed(*x)).collect(),
+            Levels::PumpPressure(v) => v.iter().map(|x| Param::PumpPressure(*x)).collect(),
+            Levels::Jet(v) => v.iter().map(|x| Param::Jet(*x)).collect(),
+            Levels::Shape(v) => v.iter().map(|x| Param::Shape(*x)).collect(),
+            Levels::ResolutionScale(v) => v.iter().map(|x| Param::ResolutionScale(*x)).collect(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.params().len()
+    }
+}
+
+impl Param {
+    pub fn kind(&self) -> ParamKind {
+        match self {
+            Param::VerticalDistance(_) => ParamKind::VerticalDistance,
+            Param::RadialPosition(_) => ParamKind::RadialPosition,
+            Param::ImpactAngle(_) => ParamKind::ImpactAngle,
+            Param::TraverseSpeed(_) => ParamKind::TraverseSpeed,
+            Param::PumpPressure(_) => ParamKind::PumpPressure,
+            Param::Jet(_) => ParamKind::Jet,
+            Param::Shape(_) => ParamKind::Shape,
+            Param::ResolutionScale(_) => ParamKind::ResolutionScale,
+        }
+    }
+
+    /// Applies the setting to a case; an error says why it cannot.
+    pub fn apply(&self, case: &mut AwjCase) -> Result<(), String> {
+        match *self {
+            Param::VerticalDistance(v) => case.vertical_distance = v,
+            Param::RadialPosition(v) => case.radial_position = v,
+            Param::ImpactAngle(v) => case.impact_angle_deg = v,
+            Param::TraverseSpeed(v) => case.traverse_speed = v,
+            Param::PumpPressure(p) => match &mut case.jet_speed {
+                JetSpeed::Bernoulli { pump_pressure, .. } => *pump_pressure = p,
+                JetSpeed::Given(_) => {
+                    return Err(
+                        "PumpPressure needs the base case's jet speed to be Bernoulli(..)".into(),
+                    );
+                }
+            },
+            Param::Jet(true) => {
+                if case.jet.is_none() {
+                    return Err("Jet(true) needs a jet in the base case".into());
+                }
+            }
+            Param::Jet(false) => case.jet = None,
+            Param::Shape(s) => case.abrasive.shape = s,
+            Param::ResolutionScale(k) => case.resolution_scale = k,
+        }
+        Ok(())
+    }
+
+    /// A short tag for case names: `d0.5mm`, `rp-0.42mm`, `a45`, `vf25mm_s`, `p300MPa`.
+    pub fn tag(&self) -> String {
+        let num = |v: f64| crate::plot::tick_label(v);
+        match *self {
+            Param::VerticalDistance(v) => format!("d{}mm", num(v * 1e3)),
+            Param::RadialPosition(v) => format!("rp{}mm", num(v * 1e3)),
+            Param::ImpactAngle(v) => format!("a{}", num(v)),
+            Param::TraverseSpeed(v) => format!("vf{}mm_s", num(v * 1e3)),
+            Param::PumpPressure(v) => format!("p{}MPa", num(v * 1e-6)),
+            Param::Jet(j) => if j { "jet" } else { "nojet" }.into(),
+            Param::Shape(s) => s.label().into(),
+            Param::ResolutionScale(k) => format!("x{}", num(k)),
+        }
+    }
+}
+
+/// The value of a parameter in a case (for tables, charts and filters).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Number(f64),
+    Text(String),
+}
+
+impl Value {
+    pub fn number(&self) -> Option<f64> {
+        match self {
+            Value::Number(v) => Some(*v),
+            Value::Text(_) => None,
+        }
+    }
+
+    pub fn label(&self, kind: ParamKind) -> String {
+        match (self, kind) {
+            (Value::Number(v), ParamKind::VerticalDistance | ParamKind::RadialPosition) => {
+                format!("{} mm", crate::plot::tick_label(v * 1e3))
+            }
+            (Value::Number(v), ParamKind::ImpactAngle) => {
+                format!("{} deg", crate::plot::tick_label(*v))
+            }
+            (Value::Number(v), ParamKind::TraverseSpeed) => {
+                format!("{} mm/s", crate::plot::tick_label(v * 1e3))
+            }
+            (Value::Number(v), _) => crate::plot::tick_label(*v),
+            (Value::Text(s), _) => s.clone(),
+        }
+    }
+}
+
+/// The value of `kind` in a (final) case.
+pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
+    match kind {
+        ParamKind::VerticalDistance => Value::Number(case.vertical_distance),
+        ParamKind::RadialPosition => Value::Number(case.radial_position),
+        ParamKind::ImpactAngle => Value::Number(case.impact_angle_deg),
+        ParamKind::TraverseSpeed => Value::Number(case.traverse_speed),
+        ParamKind::PumpPressure => match case.jet_speed {
+            JetSpeed::Bernoulli { pump_pressure, .. } => Value::Number(pump_pressure),
+            JetSpeed::Given(_) => Value::Number(f64::NAN),
+        },
+        ParamKind::Jet => Value::Text(
+            if case.jet.is_some() {
+                "with jet"
+            } else {
+                "no jet"
+            }
+            .into(),
+        ),
+        ParamKind::Shape => Value::Text(case.abrasive.shape.label().into()),
+        ParamKind::ResolutionScale => Value::Number(case.resolution_scale),
+    }
+}
+
+/// One case of a study.
+#[derive(Clone, Debug)]
+pub struct Case {
+    pub group: String,
+    /// Unique within the study: the group's index and the tags of its varied settings.
+    pub id: String,
+    pub params: Vec<Param>,
+    pub case: AwjCase,
+}
+
+/// A study read from its file, with its base case.
+#[derive(Debug)]
+pub struct StudyFile {
+    pub path: PathBuf,
+    pub study: Study,
+    pub base_path: PathBuf,
+    pub base_source: String,
+    pub cases: Vec<Case>,
+}
+
+impl StudyFile {
+    /// Reads the study and its base case and expands every group; each case is checked as
+    /// a scene, so a bad level is reported before anything runs.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, SceneError> {
+        let path = path.as_ref().to_path_buf();
+        let err = |field: &str, line: usize, message: String| SceneError {
+            file: path.clone(),
+            issues: vec![LocatedIssue {
+                line,
+                col: 1,
+                field: field.into(),
+                message,
+            }],
+        };
+        let source = std::fs::read_to_string(&path)
+            .map_err(|e| err("(file)", 0, format!("cannot read the study file: {e}")))?;
+        let map = SourceMap::parse(&source);
+        let study: Study = ron_options()
+            .from_str(&source)
+            .map_err(|e| syntax_error(&path, map.as_ref(), &e))?;
+        let located = |p: FieldPath, message: String| {
+            let (line, col) = map.as_ref().map_or((0, 0), |m| m.locate(&p));
+            SceneError {
+                file: path.clone(),
+                issues: vec![LocatedIssue {
+                    line,
+                    col,
+                    field: p.to_string(),
+                    message,
+                }],
+            }
+        };
+        let root = FieldPath::root();
+        let base_path = path.parent().unwrap_or(Path::new(".")).join(&study.base);
+        let base_source = std::fs::read_to_string(&base_path).map_err(|e| {
+            located(
+                root.field("base"),
+                format!("cannot read the base case {}: {e}", base_path.display()),
+            )
+        })?;
+        let base_map = SourceMap::parse(&base_source);
+        let base: AwjCase = ron_options()
+            .from_str(&base_source)
+            .map_err(|e| syntax_error(&base_path, base_map.as_ref(), &e))?;
+        if study.groups.is_empty() {
+            return Err(located(
+                root.field("groups"),
+                "a study needs at least one group".into(),
+            ));
+        }
+        let mut cases = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        for (gi, g) in study.groups.iter().enumerate() {
+            let gp = root.field("groups").index(gi);
+            if !seen.insert(g.name.clone()) {
+                return Err(located(
+                    gp.field("name"),
+                    format!("group name '{}' is used twice", g.name),
+                ));
+            }
+            for (li, l) in g.vary.iter().enumerate() {
+                if l.len() == 0 {
+                    return Err(located(
+                        gp.field("vary").index(li),
+                        "a parameter needs at least one level".into(),
+                    ));
+                }
+            }
+            let mut combos: Vec<Vec<Param>> = vec![Vec::new()];
+            for l in &g.vary {
+                combos = combos
+                    .into_iter()
+                    .flat_map(|c| {
+                        l.params().into_iter().map(move |p| {
+                            let mut c = c.clone();
+                            c.push(p);
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            for combo in combos {
+                let mut case = base.clone();
+                let fixed = study
+                    .set
+                    .iter()
+                    .map(|p| (root.field("set"), p))
+                    .chain(g.set.iter().map(|p| (gp.field("set"), p)));
+                for (p, param) in fixed {
+                    param.apply(&mut case).map_err(|m| located(p.clone(), m))?;
+                }
+                for param in &combo {
+                    param
+                        .apply(&mut case)
+                        .map_err(|m| located(gp.field("vary"), m))?;
+                }
+                let tags: Vec<String> = combo.iter().map(Param::tag).collect();
+                let id = if tags.is_empty() {
+                    format!("g{}", gi + 1)
+                } else {
+                    format!("g{}_{}", gi + 1, tags.join("_"))
+                };
+                let issues = case.validate();
+                if let Some(i) = issues.first() {
+                    return Err(located(
+                        gp.clone(),
+                        format!("case {id}: {}: {}", i.path, i.message),
+                    ));
+                }
+                case.name = format!("{}/{}", study.name, id);
+                cases.push(Case {
+                    group: g.name.clone(),
+                    id,
+                    params: combo,
+                    case,
+                });
+            }
+        }
+        for (ci, c) in study.charts.iter().enumerate() {
+            for (i, g) in c.groups.iter().enumerate() {
+                if !study.groups.iter().any(|s| s.name == *g) {
+                    return Err(located(
+                        root.field("charts").index(ci).field("groups").index(i),
+                        format!("no group named '{g}'"),
+                    ));
+                }
+            }
+        }
+        Ok(Self {
+            path,
+            study,
+            base_path,
+            base_source,
+            cases,
+        })
+    }
+
+    /// Cases per group, in file order.
+    pub fn counts(&self) -> Vec<(String, usize)> {
+        self.study
+            .groups
+            .iter()
+            .map(|g| {
+                (
+                    g.name.clone(),
+                    self.cases.iter().filter(|c| c.group == g.name).count(),
+                )
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,357 @@
+//! Running a study: the cases not yet done, several at once; one results file per case
+//! (written when the case ends, by rename, so a killed study loses only the cases in
+//! flight and reruns nothing that finished); then the results table and the charts.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::{Case, Chart, Metric, ParamKind, Record, StudyFile, Value, value};
+use crate::error::KerfError;
+use crate::plot::LineChart;
+use crate::record::messages::ResultsRecord;
+use crate::scene::SceneFile;
+use crate::scene::schema::Channel;
+use crate::sim::{OutputTarget, SimOptions, Simulation};
+
+/// What a finished case leaves in `<dir>/cases/<id>.json`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CaseResult {
+    pub id: String,
+    pub group: String,
+    pub results: ResultsRecord,
+}
+
+/// How to run a study.
+#[derive(Clone, Debug)]
+pub struct StudyOptions {
+    /// Output folder (default `runs/<study file stem>`).
+    pub dir: PathBuf,
+    /// Cases run at once.
+    pub jobs: usize,
+    /// Threads per case.
+    pub threads: usize,
+    /// Stop after this many new cases (timing samples; default all).
+    pub limit: Option<usize>,
+}
+
+impl StudyOptions {
+    pub fn default_for(study: &Path) -> Self {
+        let stem = study
+            .file_stem()
+            .map_or("study".into(), |s| s.to_string_lossy().into_owned());
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Self {
+            dir: PathBuf::from("runs").join(stem),
+            // Two cases on one thread each beat one case on two (the loops scale 1.6-1.8x).
+            jobs: cores,
+            threads: 1,
+            limit: None,
+        }
+    }
+}
+
+/// The file holding a case's results.
+pub fn result_path(dir: &Path, id: &str) -> PathBuf {
+    dir.join("cases").join(format!("{id}.json"))
+}
+
+/// Reads a case's results if the case has finished.
+pub fn finished(dir: &Path, id: &str) -> Option<CaseResult> {
+    let text = std::fs::read_to_string(result_path(dir, id)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Runs one case to its results file.
+pub fn run_case(
+    study: &StudyFile,
+    case: &Case,
+    opts: &StudyOptions,
+) -> Result<CaseResult, KerfError> {
+    let io = |path: &Path, e: std::io::Error| KerfError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let cases = opts.dir.join("cases");
+    std::fs::create_dir_all(&cases).map_err(|e| io(&cases, e))?;
+    let mut file = SceneFile::from_awj_case(
+        &study.base_path,
+        study.base_source.clone(),
+        case.case.clone(),
+    )?;
+    if study.study.record == Record::Results {
+        file.scene.output.channels = vec![Channel::Stats, Channel::Events];
+    }
+    let mcap = cases.join(format!("{}.mcap", case.id));
+    let mut sim = Simulation::with_options(
+        file,
+        SimOptions {
+            threads: Some(opts.threads),
+            output: OutputTarget::File(mcap),
+        },
+    )?;
+    let results = sim.run(|_| {})?;
+    let out = CaseResult {
+        id: case.id.clone(),
+        group: case.group.clone(),
+        results,
+    };
+    let path = result_path(&opts.dir, &case.id);
+    let tmp = path.with_extension("json.partial");
+    let text = serde_json::to_string_pretty(&out).expect("results serialise");
+    std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
+    std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))?;
+    Ok(out)
+}
+
+/// Runs what is not done yet, then writes `results.csv` and the charts. Returns the number
+/// of cases run now and the number finished in all.
+pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize), KerfError> {
+    let pending: Vec<&Case> = study
+        .cases
+        .iter()
+        .filter(|c| finished(&opts.dir, &c.id).is_none())
+        .collect();
+    let pending: Vec<&Case> = pending
+        .into_iter()
+        .take(opts.limit.unwrap_or(usize::MAX))
+        .collect();
+    let done_before = study.cases.len()
+        - study
+            .cases
+            .iter()
+            .filter(|c| finished(&opts.dir, &c.id).is_none())
+            .count();
+    println!(
+        "study '{}': {} cases in {} groups; {} finished before, running {} ({} at once, {} thread(s) each), results in {}",
+        study.study.name,
+        study.cases.len(),
+        study.study.groups.len(),
+        done_before,
+        pending.len(),
+        opts.jobs,
+        opts.threads,
+        opts.dir.display()
+    );
+    let next = AtomicUsize::new(0);
+    let errors = Mutex::new(Vec::new());
+    let ran = AtomicUsize::new(0);
+    let started = Instant::now();
+    std::thread::scope(|s| {
+        for _ in 0..opts.jobs.max(1) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(case) = pending.get(i) else { break };
+                    let t = Instant::now();
+                    match run_case(study, case, opts) {
+                        Ok(r) => {
+                            let n = ran.fetch_add(1, Ordering::SeqCst) + 1;
+                            println!(
+                                "[{n}/{}] {} ({}): {} in {:.1} s, {} steps; {}",
+                                pending.len(),
+                                case.id,
+                                case.group,
+                                r.results.status,
+                                t.elapsed().as_secs_f64(),
+                                r.results.steps,
+                                summary(&r.results)
+                            );
+                        }
+                        Err(e) => {
+                            eprintln!("error: case {}: {e}", case.id);
+                            errors.lock().expect("no poisoning").push(e);
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let all: Vec<(&Case, CaseResult)> = study
+        .cases
+        .iter()
+        .filter_map(|c| finished(&opts.dir, &c.id).map(|r| (c, r)))
+        .collect();
+    write_table(&all, &opts.dir.join("results.csv"))?;
+    let charts = opts.dir.join("charts");
+    std::fs::create_dir_all(&charts).map_err(|e| KerfError::Io {
+        path: charts.clone(),
+        message: e.to_string(),
+    })?;
+    for chart in &study.study.charts {
+        let path = charts.join(format!("{}.png", chart.name));
+        render_chart(chart, &all)
+            .save_png(&path)
+            .map_err(|e| KerfError::Io {
+                path,
+                message: e.to_string(),
+            })?;
+    }
+    println!(
+        "{} of {} cases finished ({} now, {:.1} s); table {}, {} charts in {}",
+        all.len(),
+        study.cases.len(),
+        ran.load(Ordering::SeqCst),
+        started.elapsed().as_secs_f64(),
+        opts.dir.join("results.csv").display(),
+        study.study.charts.len(),
+        charts.display()
+    );
+    if let Some(e) = errors
+        .into_inner()
+        .expect("no poisoning")
+        .into_iter()
+        .next()
+    {
+        return Err(e);
+    }
+    Ok((ran.into_inner(), all.len()))
+}
+
+fn summary(r: &ResultsRecord) -> String {
+    match &r.impact {
+        Some(i) => format!(
+            "impact {:.1} m/s, eroded {:.3e} m^3, crater {:.1} um deep",
+            i.impact_speed_m_s.unwrap_or(f64::NAN),
+            i.eroded_volume_m3,
+            i.crater_depth_m * 1e6
+        ),
+        None => "no impact measurements".into(),
+    }
+}
+
+/// A case's figure for a chart or the table (NaN when it did not happen).
+pub fn metric(r: &ResultsRecord, m: Metric) -> f64 {
+    let Some(i) = &r.impact else { return f64::NAN };
+    match m {
+        Metric::ImpactSpeed => i.impact_speed_m_s.unwrap_or(f64::NAN),
+        Metric::ErodedVolume => i.eroded_volume_m3,
+        Metric::ReboundEnergy => i.rebound_kinetic_energy_j.unwrap_or(f64::NAN),
+        Metric::ImpactShift => i.impact_shift_m.unwrap_or(f64::NAN),
+        Metric::CraterDepth => i.crater_depth_m,
+        Metric::CraterWidth => i.crater_width_m,
+        Metric::WallTime => r.wall_time_s,
+    }
+}
+
+fn metric_label(m: Metric) -> &'static str {
+    match m {
+        Metric::ImpactSpeed => "impact velocity (m/s)",
+        Metric::ErodedVolume => "eroded volume (m^3)",
+        Metric::ReboundEnergy => "rebound kinetic energy (J)",
+        Metric::ImpactShift => "impact shift (m)",
+        Metric::CraterDepth => "crater depth (m)",
+        Metric::CraterWidth => "crater width (m)",
+        Metric::WallTime => "wall time (s)",
+    }
+}
+
+fn param_label(k: ParamKind) -> &'static str {
+    match k {
+        ParamKind::VerticalDistance => "particle vertical distance d (m)",
+        ParamKind::RadialPosition => "radial position R_p (m)",
+        ParamKind::ImpactAngle => "impact angle (deg)",
+        ParamKind::TraverseSpeed => "traverse speed v_f (m/s)",
+        ParamKind::PumpPressure => "pump pressure (Pa)",
+        ParamKind::Jet => "jet",
+        ParamKind::Shape => "shape",
+        ParamKind::ResolutionScale => "resolution scale",
+    }
+}
+
+/// The chart's lines from the finished cases.
+pub fn render_chart(chart: &Chart, all: &[(&Case, CaseResult)]) -> crate::plot::Canvas {
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for (case, r) in all {
+        if !chart.groups.contains(&case.group) {
+            continue;
+        }
+        let keep = chart.filter.iter().all(|p| {
+            let mut want = case.case.clone();
+            p.apply(&mut want).is_ok() && value(&want, p.kind()) == value(&case.case, p.kind())
+        });
+        if !keep {
+            continue;
+        }
+        let Some(x) = value(&case.case, chart.x).number() else {
+            continue;
+        };
+        let mut name = chart
+            .series
+            .map(|k| value(&case.case, k).label(k))
+            .unwrap_or_default();
+        if chart.groups.len() > 1 || name.is_empty() {
+            name = if name.is_empty() {
+                case.group.clone()
+            } else {
+                format!("{}: {name}", case.group)
+            };
+        }
+        let y = metric(&r.results, chart.y);
+        match series.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, p)) => p.push((x, y)),
+            None => series.push((name, vec![(x, y)])),
+        }
+    }
+    LineChart {
+        title: format!("{} vs {}", metric_label(chart.y), param_label(chart.x)),
+        x_label: param_label(chart.x).into(),
+        y_label: metric_label(chart.y).into(),
+        log_x: chart.log_x,
+        series,
+    }
+    .render()
+}
+
+const COLUMNS: [ParamKind; 8] = [
+    ParamKind::VerticalDistance,
+    ParamKind::RadialPosition,
+    ParamKind::ImpactAngle,
+    ParamKind::TraverseSpeed,
+    ParamKind::PumpPressure,
+    ParamKind::Jet,
+    ParamKind::Shape,
+    ParamKind::ResolutionScale,
+];
+
+/// The results table: one row per finished case, parameters then measurements (SI).
+pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfError> {
+    let mut out = String::from(
+        "group,case,vertical_distance_m,radial_position_m,impact_angle_deg,traverse_speed_m_s,pump_pressure_pa,jet,shape,resolution_scale,\
+         status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,rebound_kinetic_energy_j,final_kinetic_energy_j,\
+         crater_depth_m,crater_width_m,impact_shift_m,steps,wall_time_s\n",
+    );
+    for (case, r) in all {
+        let mut row = vec![format!("\"{}\"", case.group), case.id.clone()];
+        for k in COLUMNS {
+            row.push(match value(&case.case, k) {
+                Value::Number(v) => format!("{v:e}"),
+                Value::Text(s) => s,
+            });
+        }
+        let res = &r.results;
+        row.push(res.status.clone());
+        let imp = res.impact.as_ref();
+        let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
+        row.push(opt(imp.and_then(|i| i.impact_speed_m_s)));
+        row.push(opt(imp.and_then(|i| i.impact_time_s)));
+        row.push(opt(imp.map(|i| i.eroded_volume_m3)));
+        row.push(imp.map_or(String::new(), |i| i.eroded_elements.to_string()));
+        row.push(opt(imp.and_then(|i| i.rebound_kinetic_energy_j)));
+        row.push(opt(imp.map(|i| i.final_kinetic_energy_j)));
+        row.push(opt(imp.map(|i| i.crater_depth_m)));
+        row.push(opt(imp.map(|i| i.crater_width_m)));
+        row.push(opt(imp.and_then(|i| i.impact_shift_m)));
+        row.push(res.steps.to_string());
+        row.push(format!("{:.3}", res.wall_time_s));
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    std::fs::write(path, out).map_err(|e| KerfError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}

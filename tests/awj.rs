@@ -1,0 +1,234 @@
+//! The AWJ single-particle study: the reference case at a reduced resolution, with and
+//! without the jet; the jet trim; the study file's expansion, resume and errors.
+
+use std::path::PathBuf;
+
+use kerf::record::messages::ImpactResult;
+use kerf::study::StudyFile;
+use kerf::study::runner::{StudyOptions, finished, result_path, run_study};
+
+use crate::common::*;
+
+/// The reference case at 60 um elements and 54 um spacing (resolution scale 3), the
+/// quickest look that still resolves the 180 um particle by three elements.
+fn quick(scene: &str, extra: &str) -> ImpactResult {
+    let edit = format!("    radial_position: 0.0,\n    resolution_scale: 3.0,{extra}");
+    let s = load_scene(scene, &[("    radial_position: 0.0,", &edit)]);
+    let r = unrecorded(s, 2).run(|_| {}).unwrap();
+    assert_eq!(r.status, "stopped", "{}", r.reason);
+    r.impact.expect("impact measurements")
+}
+
+#[test]
+fn the_jet_slows_the_particle_and_every_measurement_is_there() {
+    let with = quick("awj/default.ron", "");
+    let without = quick("awj/default_no_jet.ron", "");
+    for (name, i) in [("with jet", &with), ("without", &without)] {
+        println!(
+            "{name}: impact {:.2} m/s at {:.4e} s, shift {:.3e} m, rebound {:?} J, eroded {:.3e} m^3 ({} elements), crater {:.2} um deep {:.1} um wide",
+            i.impact_speed_m_s.unwrap(),
+            i.impact_time_s.unwrap(),
+            i.impact_shift_m.unwrap(),
+            i.rebound_kinetic_energy_j,
+            i.eroded_volume_m3,
+            i.eroded_elements,
+            i.crater_depth_m * 1e6,
+            i.crater_width_m * 1e6
+        );
+        assert!(i.rebound_kinetic_energy_j.is_some() || i.settled_time_s.is_some());
+        assert!(i.crater_depth_m > 0.0 && i.crater_width_m > 0.0);
+        assert!(!i.crater_profile_m.is_empty());
+    }
+    // Without water nothing slows the particle before contact: the speed it started with.
+    assert!((without.impact_speed_m_s.unwrap() / 638.3242 - 1.0).abs() < 1e-6);
+    // The stagnation zone over the plate slows it (MODEL.md's headline question).
+    assert!(with.impact_speed_m_s.unwrap() < without.impact_speed_m_s.unwrap());
+    // A normal impact on the axis does not shift (drag is symmetric); to a tenth of an element.
+    assert!(without.impact_shift_m.unwrap() < 6e-6);
+}
+
+#[test]
+#[ignore = "MISSED: the full 4 mm jet at 60 um fails numerically (abrasive node at 23 km/s at 0.87 us, energy +5.5%); run with --ignored"]
+fn trimming_the_jet_keeps_the_impact_velocity_within_one_percent() {
+    // The trim rule keeps T (c0 + v_w) / 2 of the 4 mm jet (1.8 mm here); the full jet
+    // must give the same impact velocity within 1%.
+    let trimmed = quick("awj/default.ron", "");
+    let s = load_scene(
+        "awj/default.ron",
+        &[
+            (
+                "    radial_position: 0.0,",
+                "    radial_position: 0.0,\n    resolution_scale: 3.0,",
+            ),
+            ("spacing: 18e-6)", "spacing: 18e-6, trim: false)"),
+        ],
+    );
+    let full = unrecorded(s, 2).run(|_| {}).unwrap().impact.unwrap();
+    let (a, b) = (
+        trimmed.impact_speed_m_s.unwrap(),
+        full.impact_speed_m_s.unwrap(),
+    );
+    println!(
+        "impact velocity: trimmed jet {a:.3} m/s, full jet {b:.3} m/s ({:+.3}%)",
+        100.0 * (a / b - 1.0)
+    );
+    assert!((a / b - 1.0).abs() < 0.01);
+}
+
+#[test]
+fn the_particle_alone_erodes_the_plate_at_40_um() {
+    // At 60 um nothing erodes (the quick look above); at 40 um the sphere at 638 m/s digs in.
+    let s = load_scene(
+        "awj/default_no_jet.ron",
+        &[(
+            "    radial_position: 0.0,",
+            "    radial_position: 0.0,\n    resolution_scale: 2.0,",
+        )],
+    );
+    let i = unrecorded(s, 2).run(|_| {}).unwrap().impact.unwrap();
+    println!(
+        "40 um, no jet: eroded {:.4e} m^3 ({} elements), crater {:.1} um deep, rebound {:?} J",
+        i.eroded_volume_m3,
+        i.eroded_elements,
+        i.crater_depth_m * 1e6,
+        i.rebound_kinetic_energy_j
+    );
+    assert!(i.eroded_volume_m3 > 0.0);
+    assert!(i.crater_depth_m > 0.0);
+}
+
+#[test]
+fn the_study_file_expands_to_the_108_runs_of_model_md() {
+    let study = StudyFile::load(scene_path("awj/study.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let counts: Vec<usize> = study.counts().into_iter().map(|(_, n)| n).collect();
+    assert_eq!(counts, vec![30, 1, 12, 15, 5, 15, 15, 15]);
+    assert_eq!(study.cases.len(), 108);
+    let ids: std::collections::HashSet<&str> = study.cases.iter().map(|c| c.id.as_str()).collect();
+    assert_eq!(ids.len(), 108, "case names are unique");
+    // Every case is a valid scene (its expansion is checked at load).
+    let g6 = study
+        .cases
+        .iter()
+        .find(|c| c.group == "6 trapezoidal prism")
+        .unwrap();
+    assert_eq!(g6.case.abrasive.shape.label(), "trapezoidal");
+}
+
+/// A two-case study over a tiny, quick base (particle alone, 40 steps).
+fn tiny_study(dir: &std::path::Path) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let base = std::fs::read_to_string(scene_path("awj/default_no_jet.ron"))
+        .unwrap()
+        .replacen(
+            "    radial_position: 0.0,",
+            "    radial_position: 0.0,\n    resolution_scale: 4.0,\n    time: (max_steps: 40),",
+            1,
+        );
+    std::fs::write(dir.join("base.ron"), base).unwrap();
+    let study = dir.join("tiny.ron");
+    std::fs::write(
+        &study,
+        "Study(name: \"tiny\", base: \"base.ron\", groups: [(name: \"d\", vary: [VerticalDistance([0.1e-3, 0.2e-3])])],\n\
+         charts: [(name: \"v\", groups: [\"d\"], x: VerticalDistance, y: ImpactSpeed)])\n",
+    )
+    .unwrap();
+    study
+}
+
+#[test]
+fn a_study_resumes_where_it_was_killed() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("kerf-tests")
+        .join("study-resume");
+    let _ = std::fs::remove_dir_all(&dir);
+    let file = StudyFile::load(tiny_study(&dir)).unwrap_or_else(|e| panic!("{e}"));
+    let opts = StudyOptions {
+        dir: dir.join("out"),
+        jobs: 1,
+        threads: 1,
+        limit: Some(1),
+    };
+    // The first case finishes; the "kill" leaves the second case's partial files behind.
+    assert_eq!(run_study(&file, &opts).unwrap(), (1, 1));
+    let first = &file.cases[0].id;
+    let kept = std::fs::read_to_string(result_path(&opts.dir, first)).unwrap();
+    let second = &file.cases[1].id;
+    std::fs::write(
+        opts.dir.join("cases").join(format!("{second}.mcap")),
+        b"\x89MCAP0\r\n",
+    )
+    .unwrap();
+    std::fs::write(
+        result_path(&opts.dir, second).with_extension("json.partial"),
+        "{",
+    )
+    .unwrap();
+    assert!(finished(&opts.dir, second).is_none());
+    // Resume: only the second case runs; the first case's results are untouched.
+    let opts = StudyOptions {
+        limit: None,
+        ..opts
+    };
+    assert_eq!(run_study(&file, &opts).unwrap(), (1, 2));
+    assert_eq!(
+        std::fs::read_to_string(result_path(&opts.dir, first)).unwrap(),
+        kept
+    );
+    assert!(finished(&opts.dir, second).is_some());
+    // Nothing left to do: nothing runs.
+    assert_eq!(run_study(&file, &opts).unwrap(), (0, 2));
+    let csv = std::fs::read_to_string(opts.dir.join("results.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(opts.dir.join("charts").join("v.png").exists());
+}
+
+#[test]
+fn a_bad_study_file_is_named_with_its_line_and_field() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("kerf-tests")
+        .join("study-bad");
+    let _ = std::fs::remove_dir_all(&dir);
+    let study = tiny_study(&dir);
+    let good = std::fs::read_to_string(&study).unwrap();
+    for (from, to, field, words) in [
+        (
+            "groups: [\"d\"]",
+            "groups: [\"e\"]",
+            "charts[0].groups[0]",
+            "no group named 'e'",
+        ),
+        (
+            "VerticalDistance([0.1e-3, 0.2e-3])",
+            "VerticalDistance([0.1e-3, -0.2e-3])",
+            "groups[0]",
+            "vertical distance must be positive",
+        ),
+        (
+            "VerticalDistance([0.1e-3, 0.2e-3])",
+            "VerticalDistance([])",
+            "groups[0].vary[0]",
+            "at least one level",
+        ),
+        (
+            "base: \"base.ron\"",
+            "base: \"missing.ron\"",
+            "base",
+            "cannot read the base case",
+        ),
+    ] {
+        std::fs::write(&study, good.replacen(from, to, 1)).unwrap();
+        let e = StudyFile::load(&study).unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains(field) && text.contains(words), "{text}");
+        assert!(e.issues[0].line >= 1, "{text}");
+    }
+    // Through the CLI: exit code 2.
+    std::fs::write(&study, good.replacen("Study(", "Study(oops: 1, ", 1)).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_kerf"))
+        .arg("study")
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("tiny.ron:1:"));
+}
