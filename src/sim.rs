@@ -179,7 +179,7 @@ impl Simulation {
         kerf_systems::diagnostics::add_to_schedule(&mut schedule);
         crate::record::systems::add_to_schedule(&mut schedule);
         if let Some(spec) = &scene.scene.impact {
-            let tracker = impact_tracker(&mut world, &scene.scene, spec);
+            let tracker = impact_tracker(&mut world, &scene.scene, &reports, spec);
             world.insert_resource(tracker);
             crate::measure::add_to_schedule(&mut schedule);
         }
@@ -787,6 +787,7 @@ impl Simulation {
 fn impact_tracker(
     world: &mut World,
     scene: &crate::scene::Scene,
+    reports: &[BodyReport],
     spec: &crate::scene::schema::ImpactSpec,
 ) -> crate::measure::ImpactTracker {
     let ws = world.resource::<SolidWorkspace>();
@@ -812,14 +813,12 @@ fn impact_tracker(
         .iter()
         .find(|b| b.name() == spec.projectile)
         .map_or(glam::DVec3::ZERO, |b| glam::DVec3::from(b.velocity()));
+    // Default bin: the target's smallest element edge, from the quality spawning measured.
     let bin = spec.section_bin.unwrap_or_else(|| {
-        let m = scene.bodies.iter().find_map(|b| match b {
-            crate::scene::schema::Body::Solid(s) if s.name == spec.target => Some(&s.mesh),
-            _ => None,
-        });
-        m.map_or(1e-5, |m| {
-            crate::scene::spawn::build_mesh(m).0.quality().min_edge_m
-        })
+        reports
+            .iter()
+            .find(|r| r.name == spec.target)
+            .map_or(1e-5, |r| r.quality.min_edge_m)
     });
     let stop = scene.time.stop_when.iter().find_map(|r| match r {
         StopRule::ImpactOver {

@@ -26,7 +26,7 @@ fn every_shipped_scene_loads_and_spawns() {
     assert!(files.len() >= 7, "{files:?}");
     for f in files {
         // Study files are not scenes: they must expand (each case checked as a scene).
-        if std::fs::read_to_string(&f).unwrap().contains("\nStudy(") {
+        if kerf::scene::top_level_kind(&std::fs::read_to_string(&f).unwrap()) == "Study" {
             kerf::study::StudyFile::load(&f).unwrap_or_else(|e| panic!("{e}"));
             continue;
         }

@@ -136,6 +136,25 @@ fn cells(out: &mut String, conn: &[u32], offsets: &[usize], kind: u8) {
 const HEAD: &str = "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <UnstructuredGrid>\n";
 const TAIL: &str = "    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n";
 
+/// The point fields: velocity as a vector, the other columns (not the position) as
+/// scalars.
+fn point_data(out: &mut String, c: &Columns) {
+    out.push_str("      <PointData>\n");
+    if let (Some(vx), Some(vy), Some(vz)) = (c.get("vx"), c.get("vy"), c.get("vz")) {
+        let velocity = (0..vx.len()).flat_map(|i| [vx[i], vy[i], vz[i]]);
+        data_array(out, "velocity", velocity, 3);
+    }
+    let vector_parts = ["x", "y", "z", "vx", "vy", "vz"];
+    for name in c
+        .names
+        .iter()
+        .filter(|n| !vector_parts.contains(&n.as_str()))
+    {
+        data_array(out, name, c.get(name).unwrap_or(&[]).iter().copied(), 1);
+    }
+    out.push_str("      </PointData>\n");
+}
+
 /// A solid body at one snapshot.
 pub fn solid_vtu(nodes: &Columns, elements: &[[u32; 8]], fields: Option<&Columns>) -> String {
     let eroded = fields.and_then(|f| f.get("eroded"));
@@ -153,28 +172,8 @@ pub fn solid_vtu(nodes: &Columns, elements: &[[u32; 8]], fields: Option<&Columns
     let conn: Vec<u32> = live.iter().flat_map(|&e| elements[e]).collect();
     let offsets: Vec<usize> = (1..=live.len()).map(|i| 8 * i).collect();
     cells(&mut out, &conn, &offsets, 12);
-    out.push_str("      <PointData>\n");
-    if let (Some(vx), Some(vy), Some(vz)) = (nodes.get("vx"), nodes.get("vy"), nodes.get("vz")) {
-        data_array(
-            &mut out,
-            "velocity",
-            (0..vx.len()).flat_map(|i| [vx[i], vy[i], vz[i]]),
-            3,
-        );
-    }
-    for name in nodes
-        .names
-        .iter()
-        .filter(|n| !["x", "y", "z", "vx", "vy", "vz"].contains(&n.as_str()))
-    {
-        data_array(
-            &mut out,
-            name,
-            nodes.get(name).unwrap_or(&[]).iter().copied(),
-            1,
-        );
-    }
-    out.push_str("      </PointData>\n      <CellData>\n");
+    point_data(&mut out, nodes);
+    out.push_str("      <CellData>\n");
     if let Some(f) = fields {
         for name in f
             .names
@@ -208,28 +207,7 @@ pub fn particle_vtu(c: &Columns) -> String {
     let conn: Vec<u32> = (0..n as u32).collect();
     let offsets: Vec<usize> = (1..=n).collect();
     cells(&mut out, &conn, &offsets, 1);
-    out.push_str("      <PointData>\n");
-    if let (Some(vx), Some(vy), Some(vz)) = (c.get("vx"), c.get("vy"), c.get("vz")) {
-        data_array(
-            &mut out,
-            "velocity",
-            (0..vx.len()).flat_map(|i| [vx[i], vy[i], vz[i]]),
-            3,
-        );
-    }
-    for name in c
-        .names
-        .iter()
-        .filter(|n| !["x", "y", "z", "vx", "vy", "vz"].contains(&n.as_str()))
-    {
-        data_array(
-            &mut out,
-            name,
-            c.get(name).unwrap_or(&[]).iter().copied(),
-            1,
-        );
-    }
-    out.push_str("      </PointData>\n");
+    point_data(&mut out, c);
     out.push_str(TAIL);
     out
 }

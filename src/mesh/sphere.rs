@@ -53,23 +53,7 @@ pub fn sphere(centre: DVec3, radius: f64, element_size: f64, core_fraction: f64)
                 }
             }
         }
-        let id = |i: usize, j: usize, k: usize| (i + (n + 1) * (j + (n + 1) * k)) as u32;
-        for k in 0..m {
-            for j in 0..n {
-                for i in 0..n {
-                    block.elements.push([
-                        id(i, j, k),
-                        id(i + 1, j, k),
-                        id(i + 1, j + 1, k),
-                        id(i, j + 1, k),
-                        id(i, j, k + 1),
-                        id(i + 1, j, k + 1),
-                        id(i + 1, j + 1, k + 1),
-                        id(i, j + 1, k + 1),
-                    ]);
-                }
-            }
-        }
+        super::push_block_cells(&mut block.elements, 0, [n, n, m]);
         mesh.append(&block);
     }
     mesh.merge_coincident_nodes(1e-9 * radius);

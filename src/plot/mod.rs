@@ -58,6 +58,30 @@ impl Canvas {
         let _ = Text::new(s, Point::new(x, y), style).draw(self);
     }
 
+    /// A tick label centred under x.
+    fn x_tick(&mut self, v: f64, x: i32, y: i32) {
+        let label = tick_label(v);
+        self.text(&label, x - 3 * label.len() as i32, y, false);
+    }
+
+    /// A tick label right-aligned before x.
+    fn y_tick(&mut self, v: f64, x: i32, y: i32) {
+        let label = tick_label(v);
+        self.text(&label, x - 6 - 6 * label.len() as i32, y + 3, false);
+    }
+
+    /// The axis titles of a plot area `width` wide from `left`, `top` below the image top.
+    fn axis_titles(&mut self, x_label: &str, y_label: &str, left: i32, width: i32, top: i32) {
+        let h = self.height as i32;
+        self.text(
+            x_label,
+            left + width / 2 - 3 * x_label.len() as i32,
+            h - 12,
+            false,
+        );
+        self.text(y_label, 8, top - 8, false);
+    }
+
     fn line(&mut self, a: (i32, i32), b: (i32, i32), color: Rgb888, width: u32) {
         let _ = Line::new(Point::new(a.0, a.1), Point::new(b.0, b.1))
             .into_styled(PrimitiveStyle::with_stroke(color, width))
@@ -93,6 +117,16 @@ impl DrawTarget for Canvas {
         }
         Ok(())
     }
+}
+
+/// The colour ramp at `t` in [0, 1] (the one the Foxglove surfaces use).
+fn ramp(t: f64) -> Rgb888 {
+    let c = colormap(t);
+    Rgb888::new(
+        (c.r * 255.0) as u8,
+        (c.g * 255.0) as u8,
+        (c.b * 255.0) as u8,
+    )
 }
 
 /// Distinct series colours (colour-blind friendly order).
@@ -194,8 +228,7 @@ impl LineChart {
         for &t in &ytick {
             let y = py(t);
             c.line((left, y), (left + pw, y), grey, 1);
-            let label = tick_label(t);
-            c.text(&label, left - 6 - 6 * label.len() as i32, y + 3, false);
+            c.y_tick(t, left, y);
         }
         let xtick: Vec<f64> = if self.log_x {
             let (a, b) = (x0.floor() as i32, x1.ceil() as i32);
@@ -209,18 +242,11 @@ impl LineChart {
         for &t in &xtick {
             let x = px(t);
             c.line((x, top), (x, top + ph), grey, 1);
-            let label = tick_label(t);
-            c.text(&label, x - 3 * label.len() as i32, top + ph + 14, false);
+            c.x_tick(t, x, top + ph + 14);
         }
         c.line((left, top), (left, top + ph), Rgb888::BLACK, 1);
         c.line((left, top + ph), (left + pw, top + ph), Rgb888::BLACK, 1);
-        c.text(
-            &self.x_label,
-            left + pw / 2 - 3 * self.x_label.len() as i32,
-            h as i32 - 12,
-            false,
-        );
-        c.text(&self.y_label, 8, top - 8, false);
+        c.axis_titles(&self.x_label, &self.y_label, left, pw, top);
         for (i, (name, points)) in self.series.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             let mut p: Vec<(f64, f64)> = points
@@ -311,43 +337,25 @@ impl FieldPicture {
         let side = ((self.cell * scale).ceil() as u32).max(1);
         for p in &fin {
             let t = (p.2 - v0) / (v1 - v0);
-            let col = colormap(t);
-            let rgb = Rgb888::new(
-                (col.r * 255.0) as u8,
-                (col.g * 255.0) as u8,
-                (col.b * 255.0) as u8,
-            );
+            let rgb = ramp(t);
             c.rect(px(p.0 - half), py(p.1 + half), side, side, rgb);
         }
         c.line((left, top + ph), (left + pw, top + ph), Rgb888::BLACK, 1);
         c.line((left, top), (left, top + ph), Rgb888::BLACK, 1);
         for t in ticks(x0, x1) {
-            let label = tick_label(t);
-            c.text(&label, px(t) - 3 * label.len() as i32, top + ph + 14, false);
+            c.x_tick(t, px(t), top + ph + 14);
         }
         for t in ticks(y0, y1) {
-            let label = tick_label(t);
             if py(t) >= top {
-                c.text(&label, left - 6 - 6 * label.len() as i32, py(t) + 3, false);
+                c.y_tick(t, left, py(t));
             }
         }
-        c.text(
-            &self.x_label,
-            left + pw / 2 - 3 * self.x_label.len() as i32,
-            h as i32 - 12,
-            false,
-        );
-        c.text(&self.y_label, 8, top - 8, false);
+        c.axis_titles(&self.x_label, &self.y_label, left, pw, top);
         // Colour bar.
         let bx = left + pw + 20;
         for i in 0..ph {
             let t = 1.0 - i as f64 / ph as f64;
-            let col = colormap(t);
-            let rgb = Rgb888::new(
-                (col.r * 255.0) as u8,
-                (col.g * 255.0) as u8,
-                (col.b * 255.0) as u8,
-            );
+            let rgb = ramp(t);
             c.rect(bx, top + i, 16, 1, rgb);
         }
         c.text(&tick_label(v1), bx + 20, top + 6, false);

@@ -30,7 +30,9 @@ use serde::{Deserialize, Serialize};
 
 use super::locate::FieldPath;
 use super::schema::*;
-use super::validate::Issue;
+use kerf_systems::resources::TimeStepControl;
+
+use super::validate::{Checker, Issue};
 
 /// An `AwjCase(..)` file.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -294,32 +296,29 @@ pub struct Derived {
 }
 
 impl AwjCase {
-    fn water_density(&self) -> Option<f64> {
-        let jet = self.jet.as_ref()?;
-        match self.materials.get(&jet.material)? {
-            Material::Fluid { density, .. } => Some(*density),
+    /// Density and sound speed of the water: the jet's material, or (no jet) the file's
+    /// first fluid, which Bernoulli still needs.
+    fn water(&self) -> Option<(f64, f64)> {
+        let fluid = |m: &Material| match m {
+            Material::Fluid { density, eos, .. } => Some((
+                *density,
+                match eos {
+                    FluidEos::MieGruneisen { sound_speed, .. }
+                    | FluidEos::Tait { sound_speed, .. } => *sound_speed,
+                },
+            )),
             _ => None,
-        }
-    }
-
-    fn water_sound_speed(&self) -> Option<f64> {
-        let jet = self.jet.as_ref()?;
-        match self.materials.get(&jet.material)? {
-            Material::Fluid { eos, .. } => Some(match eos {
-                FluidEos::MieGruneisen { sound_speed, .. } | FluidEos::Tait { sound_speed, .. } => {
-                    *sound_speed
-                }
-            }),
-            _ => None,
+        };
+        match &self.jet {
+            Some(jet) => self.materials.get(&jet.material).and_then(fluid),
+            None => self.materials.values().find_map(fluid),
         }
     }
 
     /// Problems with the case's own fields (the expanded scene is validated as a scene).
     pub fn validate(&self) -> Vec<Issue> {
         let root = FieldPath::root();
-        let mut issues = Vec::new();
-        let mut fail = |path: FieldPath, message: String| issues.push(Issue { path, message });
-        let positive = |v: f64| v > 0.0 && v.is_finite();
+        let mut c = Checker::default();
         let solid = |name: &str| {
             matches!(
                 self.materials.get(name),
@@ -329,14 +328,14 @@ impl AwjCase {
         let w = &self.workpiece;
         let wp = root.field("workpiece");
         if !solid(&w.material) {
-            fail(
+            c.fail(
                 wp.field("material"),
                 format!("'{}' is not a solid material of this file", w.material),
             );
         }
         let (size, zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
         if !(size.min_element() > 0.0 && size.is_finite()) {
-            fail(
+            c.fail(
                 wp.field("size"),
                 format!(
                     "workpiece size must be positive on every axis, got {:?}",
@@ -345,7 +344,7 @@ impl AwjCase {
             );
         }
         if !(zone.min_element() > 0.0 && zone.cmple(size).all()) {
-            fail(
+            c.fail(
                 wp.field("impact_zone"),
                 format!(
                     "the impact zone {:?} must be positive and fit in the workpiece {:?}",
@@ -353,16 +352,14 @@ impl AwjCase {
                 ),
             );
         }
-        for (f, v) in [
-            ("element_size", w.element_size),
-            ("coarse_element_size", w.coarse_element_size),
-        ] {
-            if !positive(v) {
-                fail(wp.field(f), format!("{f} must be positive (m), got {v}"));
-            }
-        }
+        c.positive(wp.field("element_size"), "element size (m)", w.element_size);
+        c.positive(
+            wp.field("coarse_element_size"),
+            "coarse element size (m)",
+            w.coarse_element_size,
+        );
         if w.coarse_element_size < w.element_size {
-            fail(
+            c.fail(
                 wp.field("coarse_element_size"),
                 format!(
                     "coarse element size {} is smaller than the impact zone's {}",
@@ -373,30 +370,23 @@ impl AwjCase {
         let a = &self.abrasive;
         let ap = root.field("abrasive");
         if !solid(&a.material) {
-            fail(
+            c.fail(
                 ap.field("material"),
                 format!("'{}' is not a solid material of this file", a.material),
             );
         }
-        if !positive(a.element_size) {
-            fail(
-                ap.field("element_size"),
-                format!("element size must be positive (m), got {}", a.element_size),
-            );
-        }
-        if !positive(a.nominal_diameter) {
-            fail(
-                ap.field("nominal_diameter"),
-                format!(
-                    "nominal diameter must be positive (m), got {}",
-                    a.nominal_diameter
-                ),
-            );
-        }
+        c.positive(ap.field("element_size"), "element size (m)", a.element_size);
+        c.positive(
+            ap.field("nominal_diameter"),
+            "nominal diameter (m)",
+            a.nominal_diameter,
+        );
         let sp = ap.field("shape");
-        let dims: Vec<(&str, f64)> = match a.shape {
+        match a.shape {
             Shape::Sphere { diameter } => {
-                diameter.map(|d| vec![("diameter", d)]).unwrap_or_default()
+                if let Some(d) = diameter {
+                    c.positive(sp.field("diameter"), "diameter (m)", d);
+                }
             }
             Shape::TrapezoidalPrism {
                 base_length,
@@ -404,40 +394,29 @@ impl AwjCase {
                 depth,
                 top_length,
             } => {
-                let mut v = vec![
-                    ("base_length", base_length),
-                    ("height", height),
-                    ("depth", depth),
-                ];
-                if let Some(t) = top_length {
-                    v.push(("top_length", t));
+                c.positive(sp.field("base_length"), "base length (m)", base_length);
+                c.positive(sp.field("height"), "height (m)", height);
+                c.positive(sp.field("depth"), "depth (m)", depth);
+                match top_length {
+                    Some(t) => c.positive(sp.field("top_length"), "top length (m)", t),
+                    None => {
+                        let top = self.top_length(base_length, height, depth);
+                        if !(top > 0.0 && top <= base_length) {
+                            c.fail(
+                                sp.clone(),
+                                format!(
+                                    "no top length in (0, {base_length}] gives the nominal sphere's volume (it would be {top:.4e} m); give top_length"
+                                ),
+                            );
+                        }
+                    }
                 }
-                v
             }
-            Shape::TriangularPrism { side, depth } => vec![("side", side), ("depth", depth)],
-            Shape::Icosahedron { edge } => vec![("edge", edge)],
-        };
-        for (f, v) in dims {
-            if !positive(v) {
-                fail(sp.field(f), format!("{f} must be positive (m), got {v}"));
+            Shape::TriangularPrism { side, depth } => {
+                c.positive(sp.field("side"), "side (m)", side);
+                c.positive(sp.field("depth"), "depth (m)", depth);
             }
-        }
-        if let Shape::TrapezoidalPrism {
-            base_length,
-            height,
-            depth,
-            top_length: None,
-        } = a.shape
-        {
-            let top = self.top_length(base_length, height, depth);
-            if !(top > 0.0 && top <= base_length) {
-                fail(
-                    sp.clone(),
-                    format!(
-                        "no top length in (0, {base_length}] gives the nominal sphere's volume (it would be {top:.4e} m); give top_length"
-                    ),
-                );
-            }
+            Shape::Icosahedron { edge } => c.positive(sp.field("edge"), "edge (m)", edge),
         }
         match self.jet_speed {
             JetSpeed::Bernoulli {
@@ -445,47 +424,33 @@ impl AwjCase {
                 momentum_loss,
             } => {
                 let p = root.field("jet_speed");
-                if !positive(pump_pressure) {
-                    fail(
-                        p.field("pump_pressure"),
-                        format!("pump pressure must be positive (Pa), got {pump_pressure}"),
-                    );
-                }
+                c.positive(
+                    p.field("pump_pressure"),
+                    "pump pressure (Pa)",
+                    pump_pressure,
+                );
                 if !(momentum_loss > 0.0 && momentum_loss <= 1.0) {
-                    fail(
+                    c.fail(
                         p.field("momentum_loss"),
                         format!(
                             "momentum-loss coefficient must lie in (0, 1] (typically 0.88-0.95), got {momentum_loss}"
                         ),
                     );
                 }
-                if self.jet.is_some() && self.water_density().is_none() {
-                    fail(
-                        root.field("jet").field("material"),
-                        "the jet's material must be a Fluid of this file".into(),
-                    );
-                }
-                if self.jet.is_none()
-                    && !self
-                        .materials
-                        .values()
-                        .any(|m| matches!(m, Material::Fluid { .. }))
-                {
-                    fail(
-                        p.clone(),
-                        "Bernoulli needs the water's density: keep a Fluid material in the file"
-                            .into(),
-                    );
+                if self.water().is_none() {
+                    match &self.jet {
+                        Some(_) => c.fail(
+                            root.field("jet").field("material"),
+                            "the jet's material must be a Fluid of this file",
+                        ),
+                        None => c.fail(
+                            p.clone(),
+                            "Bernoulli needs the water's density: keep a Fluid material in the file",
+                        ),
+                    }
                 }
             }
-            JetSpeed::Given(v) => {
-                if !positive(v) {
-                    fail(
-                        root.field("jet_speed"),
-                        format!("jet speed must be positive (m/s), got {v}"),
-                    );
-                }
-            }
+            JetSpeed::Given(v) => c.positive(root.field("jet_speed"), "jet speed (m/s)", v),
         }
         match self.abrasive_speed {
             AbrasiveSpeed::MomentumTransfer { load_ratio } => {
@@ -493,7 +458,7 @@ impl AwjCase {
                     && momentum_transfer_speed(load_ratio, 1.0) > 0.0
                     && load_ratio < 0.785)
                 {
-                    fail(
+                    c.fail(
                         root.field("abrasive_speed").field("load_ratio"),
                         format!(
                             "load ratio must lie in [0, 0.785) (the relation's range of falling speed), got {load_ratio}"
@@ -502,16 +467,11 @@ impl AwjCase {
                 }
             }
             AbrasiveSpeed::Given(v) => {
-                if !positive(v) {
-                    fail(
-                        root.field("abrasive_speed"),
-                        format!("abrasive speed must be positive (m/s), got {v}"),
-                    );
-                }
+                c.positive(root.field("abrasive_speed"), "abrasive speed (m/s)", v)
             }
         }
         if !(self.impact_angle_deg > 0.0 && self.impact_angle_deg <= 90.0) {
-            fail(
+            c.fail(
                 root.field("impact_angle_deg"),
                 format!(
                     "impact angle must lie in (0, 90] degrees, got {}",
@@ -519,28 +479,19 @@ impl AwjCase {
                 ),
             );
         }
-        if !positive(self.vertical_distance) {
-            fail(
-                root.field("vertical_distance"),
-                format!(
-                    "vertical distance must be positive (m), got {}",
-                    self.vertical_distance
-                ),
-            );
-        }
+        // Units in the field docs: "vertical distance" is what a study's level names.
+        c.positive(
+            root.field("vertical_distance"),
+            "vertical distance",
+            self.vertical_distance,
+        );
         if let Some(jet) = &self.jet {
             let jp = root.field("jet");
-            for (f, v) in [
-                ("diameter", jet.diameter),
-                ("length", jet.length),
-                ("spacing", jet.spacing),
-            ] {
-                if !positive(v) {
-                    fail(jp.field(f), format!("{f} must be positive (m), got {v}"));
-                }
-            }
+            c.positive(jp.field("diameter"), "jet diameter (m)", jet.diameter);
+            c.positive(jp.field("length"), "jet length (m)", jet.length);
+            c.positive(jp.field("spacing"), "particle spacing (m)", jet.spacing);
             if self.radial_position.abs() > 0.5 * jet.diameter {
-                fail(
+                c.fail(
                     root.field("radial_position"),
                     format!(
                         "radial position {} m puts the particle outside the jet (radius {} m)",
@@ -551,13 +502,13 @@ impl AwjCase {
             }
         }
         if !self.radial_position.is_finite() {
-            fail(
+            c.fail(
                 root.field("radial_position"),
-                "radial position must be finite".into(),
+                "radial position must be finite",
             );
         }
         if !(self.traverse_speed.is_finite() && self.traverse_speed.abs() < 100.0) {
-            fail(
+            c.fail(
                 root.field("traverse_speed"),
                 format!(
                     "traverse speed must be finite and below 100 m/s, got {}",
@@ -566,7 +517,7 @@ impl AwjCase {
             );
         }
         if !(self.resolution_scale > 0.0 && self.resolution_scale <= 10.0) {
-            fail(
+            c.fail(
                 root.field("resolution_scale"),
                 format!(
                     "resolution scale must lie in (0, 10], got {}",
@@ -575,29 +526,25 @@ impl AwjCase {
             );
         }
         let tp = root.field("time");
-        if let Some(t) = self.time.max_time
-            && !positive(t)
-        {
-            fail(
-                tp.field("max_time"),
-                format!("max time must be positive (s), got {t}"),
-            );
+        if let Some(t) = self.time.max_time {
+            c.positive(tp.field("max_time"), "max time (s)", t);
         }
-        for (f, v) in [
-            ("settle_window", self.time.settle_window),
-            ("settle_tolerance", self.time.settle_tolerance),
-        ] {
-            if !positive(v) {
-                fail(tp.field(f), format!("{f} must be positive, got {v}"));
-            }
-        }
-        if !(self.time.rebound_delay >= 0.0) {
-            fail(
-                tp.field("rebound_delay"),
-                "rebound delay must be at least 0 (s)".into(),
-            );
-        }
-        issues
+        c.positive(
+            tp.field("settle_window"),
+            "settling window (s)",
+            self.time.settle_window,
+        );
+        c.positive(
+            tp.field("settle_tolerance"),
+            "settling tolerance",
+            self.time.settle_tolerance,
+        );
+        c.non_negative(
+            tp.field("rebound_delay"),
+            "rebound delay (s)",
+            self.time.rebound_delay,
+        );
+        c.issues
     }
 
     fn top_length(&self, base: f64, height: f64, depth: f64) -> f64 {
@@ -613,15 +560,11 @@ impl AwjCase {
             JetSpeed::Bernoulli {
                 pump_pressure,
                 momentum_loss,
-            } => {
-                let rho = self.water_density().or_else(|| {
-                    self.materials.values().find_map(|m| match m {
-                        Material::Fluid { density, .. } => Some(*density),
-                        _ => None,
-                    })
-                });
-                bernoulli_speed(pump_pressure, momentum_loss, rho.unwrap_or(f64::NAN))
-            }
+            } => bernoulli_speed(
+                pump_pressure,
+                momentum_loss,
+                self.water().map_or(f64::NAN, |w| w.0),
+            ),
             JetSpeed::Given(v) => v,
         }
     }
@@ -784,7 +727,7 @@ impl AwjCase {
             let gap = 0.5 * spacing;
             let t0 = (gap + radius * theta.cos()) / theta.sin();
             let front = -t0 * u;
-            let trim = trimmed_jet_length(max_time, v_w, self.water_sound_speed().unwrap_or(0.0));
+            let trim = trimmed_jet_length(max_time, v_w, self.water().map_or(0.0, |w| w.1));
             // Always reach past the particle's far side, with room for a kernel support.
             let extent = probe.nodes.iter().map(|p| p.length()).fold(0.0, f64::max);
             let behind_particle = (centre - front).dot(-u) + extent + 4.0 * spacing;
@@ -862,8 +805,6 @@ impl AwjCase {
         (scene, derived)
     }
 }
-
-use kerf_systems::resources::TimeStepControl;
 
 #[cfg(test)]
 mod tests {

@@ -66,8 +66,9 @@ pub struct SceneFile {
     map: Option<SourceMap>,
 }
 
-/// Whether RON text is an `AwjCase(..)` (its first token after comments).
-fn is_awj_case(source: &str) -> bool {
+/// The name of a RON file's top-level item (`Scene`, `AwjCase`, `Study`): its first token
+/// after comments.
+pub fn top_level_kind(source: &str) -> &str {
     let mut rest = source;
     loop {
         rest = rest.trim_start();
@@ -76,8 +77,30 @@ fn is_awj_case(source: &str) -> bool {
         } else if let Some(r) = rest.strip_prefix("/*") {
             rest = r.split_once("*/").map_or("", |(_, r)| r);
         } else {
-            return rest.starts_with("AwjCase");
+            let end = rest
+                .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .unwrap_or(rest.len());
+            return &rest[..end];
         }
+    }
+}
+
+/// Issues of a file, located by its source map (line and column 0 without one).
+pub fn locate_issues(path: &Path, map: Option<&SourceMap>, issues: Vec<Issue>) -> SceneError {
+    SceneError {
+        file: path.to_path_buf(),
+        issues: issues
+            .into_iter()
+            .map(|i| {
+                let (line, col) = map.map_or((0, 0), |m| m.locate(&i.path));
+                LocatedIssue {
+                    line,
+                    col,
+                    field: i.path.to_string(),
+                    message: i.message,
+                }
+            })
+            .collect(),
     }
 }
 
@@ -110,7 +133,7 @@ impl SceneFile {
     pub fn parse(path: impl AsRef<Path>, source: String) -> Result<Self, SceneError> {
         let path = path.as_ref().to_path_buf();
         let map = SourceMap::parse(&source);
-        if is_awj_case(&source) {
+        if top_level_kind(&source) == "AwjCase" {
             return Self::parse_awj(path, source, map);
         }
         let scene: Scene = match ron_options().from_str(&source) {
@@ -161,82 +184,39 @@ impl SceneFile {
         map: Option<SourceMap>,
         case: awj::AwjCase,
     ) -> Result<Self, SceneError> {
-        let mut file = Self {
-            path,
-            source,
-            scene: Scene {
-                name: case.name.clone(),
-                description: String::new(),
-                materials: Default::default(),
-                bodies: Vec::new(),
-                boundary_conditions: Vec::new(),
-                loads: Vec::new(),
-                walls: Vec::new(),
-                gravity: (0.0, 0.0, 0.0),
-                periodic: Vec::new(),
-                sph: Default::default(),
-                contact: Default::default(),
-                time: schema::Time {
-                    end_time: 0.0,
-                    safety_factor: 0.0,
-                    fixed_dt: None,
-                    allow_unstable_dt: false,
-                    max_steps: None,
-                    stop_when: Vec::new(),
-                },
-                output: Default::default(),
-                diagnostics: Default::default(),
-                impact: None,
-            },
-            awj: None,
-            map,
-        };
         let issues = case.validate();
         if !issues.is_empty() {
-            return Err(file.error(issues));
+            return Err(locate_issues(&path, map.as_ref(), issues));
         }
         let (scene, derived) = case.expand();
         let issues = validate::validate(&scene);
         if !issues.is_empty() {
             // Paths of the expanded scene are not in the file: name them in the message.
-            let mut err = file.error(Vec::new());
-            err.issues = issues
-                .into_iter()
-                .map(|i| LocatedIssue {
-                    line: 1,
-                    col: 1,
-                    field: "(expanded scene)".into(),
-                    message: format!("{}: {}", i.path, i.message),
-                })
-                .collect();
-            return Err(err);
+            return Err(SceneError {
+                file: path,
+                issues: issues
+                    .into_iter()
+                    .map(|i| LocatedIssue {
+                        line: 1,
+                        col: 1,
+                        field: "(expanded scene)".into(),
+                        message: format!("{}: {}", i.path, i.message),
+                    })
+                    .collect(),
+            });
         }
-        file.scene = scene;
-        file.awj = Some((case, derived));
-        Ok(file)
+        Ok(Self {
+            path,
+            source,
+            scene,
+            awj: Some((case, derived)),
+            map,
+        })
     }
 
     /// Locates issues found later (e.g. while spawning) in this file.
     pub fn error(&self, issues: Vec<Issue>) -> SceneError {
-        SceneError {
-            file: self.path.clone(),
-            issues: issues
-                .into_iter()
-                .map(|i| {
-                    let (line, col) = self
-                        .map
-                        .as_ref()
-                        .map(|m| m.locate(&i.path))
-                        .unwrap_or((0, 0));
-                    LocatedIssue {
-                        line,
-                        col,
-                        field: i.path.to_string(),
-                        message: i.message,
-                    }
-                })
-                .collect(),
-        }
+        locate_issues(&self.path, self.map.as_ref(), issues)
     }
 
     /// The file stem, used to name default outputs.

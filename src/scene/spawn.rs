@@ -156,17 +156,24 @@ fn quat(r: &Option<schema::Rotation>) -> glam::DQuat {
     r.map_or(glam::DQuat::IDENTITY, |r| r.quat())
 }
 
-/// Signed distance of `p` from the hull of a convex mesh, from the planes of its exterior
-/// faces (negative inside; a lower bound of the true distance outside).
-fn convex_distance(mesh: &HexMesh, faces: &[[u32; 4]], p: DVec3) -> f64 {
-    faces
+/// The planes (centroid, unit outward normal) of a mesh's exterior faces.
+fn face_planes(mesh: &HexMesh) -> Vec<(DVec3, DVec3)> {
+    mesh.exterior_faces()
         .iter()
         .map(|f| {
             let x = f.map(|n| mesh.nodes[n as usize]);
             let c = 0.25 * (x[0] + x[1] + x[2] + x[3]);
-            let n = (x[2] - x[0]).cross(x[3] - x[1]).normalize();
-            (p - c).dot(n)
+            (c, (x[2] - x[0]).cross(x[3] - x[1]).normalize())
         })
+        .collect()
+}
+
+/// Signed distance of `p` from a convex hull given by its face planes (negative inside; a
+/// lower bound of the true distance outside).
+fn convex_distance(planes: &[(DVec3, DVec3)], p: DVec3) -> f64 {
+    planes
+        .iter()
+        .map(|(c, n)| (p - *c).dot(*n))
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
@@ -818,11 +825,10 @@ fn spawn_fluid(
         let Some(BodySpec::Solid(solid)) = scene.bodies.iter().find(|b| b.name() == name) else {
             continue;
         };
-        let (m, _) = build_mesh(&solid.mesh);
-        let faces = m.exterior_faces();
+        let planes = face_planes(&build_mesh(&solid.mesh).0);
         lattice
             .positions
-            .retain(|p| convex_distance(&m, &faces, *p) >= 0.5 * spacing);
+            .retain(|p| convex_distance(&planes, *p) >= 0.5 * spacing);
     }
     let count = lattice.positions.len();
     let h0 = sph.params.smoothing_ratio * spacing;

@@ -17,34 +17,61 @@ pub struct Issue {
 /// size would exhaust memory before anything useful happens.
 pub const MAX_ELEMENTS_PER_BODY: f64 = 5.0e7;
 
-struct Checker {
-    issues: Vec<Issue>,
+/// Collects issues; the checks every validator shares.
+#[derive(Default)]
+pub(crate) struct Checker {
+    pub issues: Vec<Issue>,
 }
 
 impl Checker {
-    fn fail(&mut self, path: FieldPath, message: impl Into<String>) {
+    pub fn fail(&mut self, path: FieldPath, message: impl Into<String>) {
         self.issues.push(Issue {
             path,
             message: message.into(),
         });
     }
 
-    fn positive(&mut self, path: FieldPath, what: &str, v: f64) {
+    pub fn positive(&mut self, path: FieldPath, what: &str, v: f64) {
         if !(v > 0.0 && v.is_finite()) {
             self.fail(path, format!("{what} must be positive and finite, got {v}"));
         }
     }
 
-    fn non_negative(&mut self, path: FieldPath, what: &str, v: f64) {
+    pub fn non_negative(&mut self, path: FieldPath, what: &str, v: f64) {
         if !(v >= 0.0 && v.is_finite()) {
             self.fail(path, format!("{what} must be zero or positive, got {v}"));
         }
     }
 
-    fn finite3(&mut self, path: FieldPath, what: &str, v: Vec3) {
+    pub fn finite3(&mut self, path: FieldPath, what: &str, v: Vec3) {
         if !(v.0.is_finite() && v.1.is_finite() && v.2.is_finite()) {
             self.fail(path, format!("{what} must be finite, got {v:?}"));
         }
+    }
+}
+
+/// A body refers to a material the scene does not define.
+fn unknown_material(c: &mut Checker, path: FieldPath, name: &str, scene: &Scene) {
+    let known: Vec<_> = scene.materials.keys().map(|k| format!("'{k}'")).collect();
+    let known = if known.is_empty() {
+        "none".to_string()
+    } else {
+        known.join(", ")
+    };
+    c.fail(
+        path,
+        format!("unknown material '{name}' (defined: {known})"),
+    );
+}
+
+/// `name` must be a solid body of the scene.
+fn check_solid_body(c: &mut Checker, path: FieldPath, name: &str, scene: &Scene) {
+    let solid = scene
+        .bodies
+        .iter()
+        .any(|b| matches!(b, Body::Solid(s) if s.name == name));
+    if !solid {
+        c.fail(path, format!("'{name}' is not a solid body of this scene"));
     }
 }
 
@@ -295,19 +322,7 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
             );
         }
         if !scene.materials.contains_key(&b.material) {
-            let known: Vec<_> = scene.materials.keys().map(|k| format!("'{k}'")).collect();
-            c.fail(
-                p.field("material"),
-                format!(
-                    "unknown material '{}' (defined: {})",
-                    b.material,
-                    if known.is_empty() {
-                        "none".to_string()
-                    } else {
-                        known.join(", ")
-                    }
-                ),
-            );
+            unknown_material(&mut c, p.field("material"), &b.material, scene);
         }
         c.finite3(p.field("velocity"), "velocity", b.velocity);
         check_mesh(&mut c, p.field("mesh"), &b.mesh);
@@ -501,16 +516,7 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
     if let Some(imp) = &scene.impact {
         let ip = root.field("impact");
         for (field, name) in [("projectile", &imp.projectile), ("target", &imp.target)] {
-            let solid = scene
-                .bodies
-                .iter()
-                .any(|b| matches!(b, Body::Solid(s) if s.name == *name));
-            if !solid {
-                c.fail(
-                    ip.field(field),
-                    format!("'{name}' is not a solid body of this scene"),
-                );
-            }
+            check_solid_body(&mut c, ip.field(field), name, scene);
         }
         if imp.projectile == imp.target {
             c.fail(
@@ -912,21 +918,7 @@ fn check_fluid_body(c: &mut Checker, p: FieldPath, f: &FluidBody, scene: &Scene)
                 f.material
             ),
         ),
-        None => {
-            let known: Vec<_> = scene.materials.keys().map(|k| format!("'{k}'")).collect();
-            c.fail(
-                p.field("material"),
-                format!(
-                    "unknown material '{}' (defined: {})",
-                    f.material,
-                    if known.is_empty() {
-                        "none".to_string()
-                    } else {
-                        known.join(", ")
-                    }
-                ),
-            );
-        }
+        None => unknown_material(c, p.field("material"), &f.material, scene),
     }
     c.positive(p.field("spacing"), "particle spacing (m)", f.spacing);
     c.finite3(p.field("velocity"), "velocity", f.velocity);
@@ -961,16 +953,7 @@ fn check_fluid_body(c: &mut Checker, p: FieldPath, f: &FluidBody, scene: &Scene)
         );
     }
     for (i, name) in f.clear_around.iter().enumerate() {
-        let solid = scene
-            .bodies
-            .iter()
-            .any(|b| matches!(b, Body::Solid(s) if s.name == *name));
-        if !solid {
-            c.fail(
-                p.field("clear_around").index(i),
-                format!("'{name}' is not a solid body of this scene"),
-            );
-        }
+        check_solid_body(c, p.field("clear_around").index(i), name, scene);
     }
     let mut seen = HashSet::new();
     for (i, a) in f.symmetry.iter().enumerate() {

@@ -21,7 +21,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::scene::awj::{AwjCase, JetSpeed, Shape};
-use crate::scene::{FieldPath, LocatedIssue, SceneError, SourceMap, ron_options, syntax_error};
+use crate::scene::{
+    FieldPath, Issue, LocatedIssue, SceneError, SourceMap, locate_issues, ron_options, syntax_error,
+};
 
 /// A study file.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -198,6 +200,20 @@ impl Param {
         Ok(())
     }
 
+    /// The value this setting gives its parameter (as [`value`] reads it from a case).
+    pub fn value(&self) -> Value {
+        match *self {
+            Param::VerticalDistance(v)
+            | Param::RadialPosition(v)
+            | Param::ImpactAngle(v)
+            | Param::TraverseSpeed(v)
+            | Param::PumpPressure(v)
+            | Param::ResolutionScale(v) => Value::Number(v),
+            Param::Jet(j) => jet_value(j),
+            Param::Shape(s) => Value::Text(s.label().into()),
+        }
+    }
+
     /// A short tag for case names: `d0.5mm`, `rp-0.42mm`, `a45`, `vf25mm_s`, `p300MPa`.
     pub fn tag(&self) -> String {
         let num = |v: f64| crate::plot::tick_label(v);
@@ -246,6 +262,10 @@ impl Value {
     }
 }
 
+fn jet_value(with_jet: bool) -> Value {
+    Value::Text(if with_jet { "with jet" } else { "no jet" }.into())
+}
+
 /// The value of `kind` in a (final) case.
 pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
     match kind {
@@ -257,14 +277,7 @@ pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
             JetSpeed::Bernoulli { pump_pressure, .. } => Value::Number(pump_pressure),
             JetSpeed::Given(_) => Value::Number(f64::NAN),
         },
-        ParamKind::Jet => Value::Text(
-            if case.jet.is_some() {
-                "with jet"
-            } else {
-                "no jet"
-            }
-            .into(),
-        ),
+        ParamKind::Jet => jet_value(case.jet.is_some()),
         ParamKind::Shape => Value::Text(case.abrasive.shape.label().into()),
         ParamKind::ResolutionScale => Value::Number(case.resolution_scale),
     }
@@ -310,17 +323,12 @@ impl StudyFile {
         let study: Study = ron_options()
             .from_str(&source)
             .map_err(|e| syntax_error(&path, map.as_ref(), &e))?;
-        let located = |p: FieldPath, message: String| {
-            let (line, col) = map.as_ref().map_or((0, 0), |m| m.locate(&p));
-            SceneError {
-                file: path.clone(),
-                issues: vec![LocatedIssue {
-                    line,
-                    col,
-                    field: p.to_string(),
-                    message,
-                }],
-            }
+        let located = |path_in_file: FieldPath, message: String| {
+            let issue = Issue {
+                path: path_in_file,
+                message,
+            };
+            locate_issues(&path, map.as_ref(), vec![issue])
         };
         let root = FieldPath::root();
         let base_path = path.parent().unwrap_or(Path::new(".")).join(&study.base);

@@ -110,21 +110,16 @@ pub fn run_case(
 /// Runs what is not done yet, then writes `results.csv` and the charts. Returns the number
 /// of cases run now and the number finished in all.
 pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize), KerfError> {
-    let pending: Vec<&Case> = study
+    let unfinished: Vec<&Case> = study
         .cases
         .iter()
         .filter(|c| finished(&opts.dir, &c.id).is_none())
         .collect();
-    let pending: Vec<&Case> = pending
+    let done_before = study.cases.len() - unfinished.len();
+    let pending: Vec<&Case> = unfinished
         .into_iter()
         .take(opts.limit.unwrap_or(usize::MAX))
         .collect();
-    let done_before = study.cases.len()
-        - study
-            .cases
-            .iter()
-            .filter(|c| finished(&opts.dir, &c.id).is_none())
-            .count();
     println!(
         "study '{}': {} cases in {} groups; {} finished before, running {} ({} at once, {} thread(s) each), results in {}",
         study.study.name,
@@ -269,10 +264,10 @@ pub fn render_chart(chart: &Chart, all: &[(&Case, CaseResult)]) -> crate::plot::
         if !chart.groups.contains(&case.group) {
             continue;
         }
-        let keep = chart.filter.iter().all(|p| {
-            let mut want = case.case.clone();
-            p.apply(&mut want).is_ok() && value(&want, p.kind()) == value(&case.case, p.kind())
-        });
+        let keep = chart
+            .filter
+            .iter()
+            .all(|p| p.value() == value(&case.case, p.kind()));
         if !keep {
             continue;
         }

@@ -311,6 +311,7 @@ type SurfaceNodes<'w, 's> = Query<
 /// the SPH workspace, where the fluid images itself across them.
 pub fn fluid_surface(
     mut sph: ResMut<SphWorkspace>,
+    mut contact: ResMut<BodyContact>,
     ws: Res<SolidWorkspace>,
     exterior: Res<ExteriorFaces>,
     nodes: SurfaceNodes,
@@ -325,21 +326,72 @@ pub fn fluid_surface(
         v[s] = vel.0;
         held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
     }
+    let solid_body = solid_body_ids(&ws, &bodies);
+    let surface = refresh_surface(&mut contact, &exterior, &x, &held, &solid_body);
     sph.fe_faces.clear();
-    for (b, list) in exterior.bodies.iter().enumerate() {
-        let id = bodies
-            .iter()
-            .find(|body| ws.bodies.get(b).is_some_and(|sb| sb.name == body.name))
-            .map_or(0, |body| body.id.0);
-        for q in list.iter().filter(|q| !on_held_plane(q, &x, &held)) {
-            sph.fe_faces.push(crate::sph::fe_mirror::FeFace {
-                nodes: *q,
-                body: id,
-                x: q.map(|i| x[i as usize]),
-                v: q.map(|i| v[i as usize]),
-            });
+    sph.fe_faces
+        .extend(surface.faces.iter().map(|f| crate::sph::fe_mirror::FeFace {
+            nodes: f.nodes,
+            body: f.body,
+            x: f.nodes.map(|i| x[i as usize]),
+            v: f.nodes.map(|i| v[i as usize]),
+        }));
+}
+
+/// Body id of each solid (in solid order).
+fn solid_body_ids(ws: &SolidWorkspace, bodies: &Query<&Body>) -> Vec<BodyId> {
+    ws.bodies
+        .iter()
+        .map(|sb| {
+            bodies
+                .iter()
+                .find(|b| b.name == sb.name)
+                .map_or(BodyId(0), |b| b.id)
+        })
+        .collect()
+}
+
+/// The contact faces of every FE body, tagged with the body id, and their nodes; rebuilt
+/// only when erosion has changed the exterior faces. Faces on held planes (symmetry
+/// rollers, supports) are left out: their held nodes never leave the plane, so the choice
+/// holds until the faces change.
+fn refresh_surface<'a>(
+    contact: &'a mut BodyContact,
+    exterior: &ExteriorFaces,
+    x: &[DVec3],
+    held: &[[bool; 3]],
+    solid_body: &[BodyId],
+) -> &'a CachedSurface {
+    if contact
+        .surface
+        .as_ref()
+        .is_none_or(|s| s.version != exterior.version)
+    {
+        let mut faces = Vec::new();
+        for (b, list) in exterior.bodies.iter().enumerate() {
+            let id = solid_body.get(b).copied().unwrap_or(BodyId(0));
+            faces.extend(
+                list.iter()
+                    .filter(|q| !on_held_plane(q, x, held))
+                    .map(|q| Face {
+                        nodes: *q,
+                        body: id.0,
+                    }),
+            );
         }
+        let mut nodes: Vec<(u32, u16)> = faces
+            .iter()
+            .flat_map(|f| f.nodes.map(|i| (i, f.body)))
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        contact.surface = Some(CachedSurface {
+            version: exterior.version,
+            faces,
+            nodes,
+        });
     }
+    contact.surface.as_ref().expect("just built")
 }
 
 /// Adds body contact to the Contact stage, before the walls (whose kinematic prediction
@@ -406,17 +458,7 @@ pub fn body_contact(
     let mut names: Vec<(u16, String)> = bodies.iter().map(|b| (b.id.0, b.name.clone())).collect();
     names.sort();
     let names: Vec<String> = names.into_iter().map(|(_, n)| n).collect();
-    // Solid index -> body id.
-    let solid_body: Vec<BodyId> = ws
-        .bodies
-        .iter()
-        .map(|sb| {
-            bodies
-                .iter()
-                .find(|b| b.name == sb.name)
-                .map_or(BodyId(0), |b| b.id)
-        })
-        .collect();
+    let solid_body = solid_body_ids(&ws, &bodies);
     for p in contact.pairs.iter_mut() {
         p.force_on_first_n = DVec3::ZERO;
         p.normal_force_n = 0.0;
@@ -437,37 +479,7 @@ pub fn body_contact(
         m[s] = mass.0;
         held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
     }
-    // Faces of every FE body, tagged with the body id, and their nodes: rebuilt only when
-    // erosion has changed the exterior faces.
-    if contact
-        .surface
-        .as_ref()
-        .is_none_or(|s| s.version != exterior.version)
-    {
-        let mut faces = Vec::new();
-        for (b, list) in exterior.bodies.iter().enumerate() {
-            let id = solid_body.get(b).copied().unwrap_or(BodyId(0));
-            faces.extend(
-                list.iter()
-                    .filter(|q| !on_held_plane(q, &x, &held))
-                    .map(|q| Face {
-                        nodes: *q,
-                        body: id.0,
-                    }),
-            );
-        }
-        let mut nodes: Vec<(u32, u16)> = faces
-            .iter()
-            .flat_map(|f| f.nodes.map(|i| (i, f.body)))
-            .collect();
-        nodes.sort_unstable();
-        nodes.dedup();
-        contact.surface = Some(CachedSurface {
-            version: exterior.version,
-            faces,
-            nodes,
-        });
-    }
+    refresh_surface(&mut contact, &exterior, &x, &held, &solid_body);
     let surface = contact.surface.take().unwrap_or_default();
     let (faces, surface_nodes) = (&surface.faces, &surface.nodes);
     if faces.is_empty() {
