@@ -191,10 +191,9 @@ pub fn track_impact(
         }
     }
     let Some(imp) = tracker.impact else { return };
-    // Contact now: the pair's last contact is this step.
-    let touching = pair
-        .and_then(|p| p.last_contact_s)
-        .is_some_and(|l| l >= t - 0.5 * clock.dt_prev_s);
+    // In contact this step (the pair's `last_contact_s` is the step's start time, which
+    // the clock has left behind by now).
+    let touching = pair.is_some_and(|p| p.contacts > 0);
     if touching {
         tracker.left_at_s = None;
     } else if tracker.left_at_s.is_none() {
