@@ -114,7 +114,13 @@ pub fn converge(
         let max_strain = run
             .stats
             .iter()
-            .map(|s| s.bodies.iter().map(|b| b.internal_energy_j).sum::<f64>())
+            .map(|s| {
+                s.bodies
+                    .iter()
+                    .filter(|b| !s.fluids.iter().any(|f| f.name == b.name))
+                    .map(|b| b.internal_energy_j)
+                    .sum::<f64>()
+            })
             .fold(0.0, f64::max);
         let imp = r.impact.as_ref();
         let rung = Rung {
@@ -135,8 +141,9 @@ pub fn converge(
             rung.impact_speed_m_s
         );
         rungs.push(rung);
+        // After every rung: a long ladder cut short keeps what it measured.
+        write_convergence(&rungs, &dir)?;
     }
-    write_convergence(&rungs, &dir)?;
     println!(
         "table {}, chart {}",
         dir.join("converge.csv").display(),
@@ -203,7 +210,14 @@ fn write_convergence(rungs: &[Rung], dir: &Path) -> Result<(), KerfError> {
         )
     };
     let chart = LineChart {
-        title: "accuracy against cost (points: element sizes, finest = reference)".into(),
+        title: format!(
+            "accuracy against cost; points: {} um elements, the finest the reference",
+            rungs
+                .iter()
+                .map(|r| crate::plot::tick_label(r.element_size_m * 1e6))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
         x_label: "wall time per run (s)".into(),
         y_label: "change relative to the finest (%)".into(),
         log_x: true,

@@ -190,7 +190,8 @@ impl LineChart {
     pub fn render(&self) -> Canvas {
         let (w, h) = (760u32, 460u32);
         let mut c = Canvas::new(w, h);
-        let (left, right, top, bottom) = (80i32, 190i32, 34i32, 50i32);
+        // Top margin: the title line, then the y-axis title above the plot area.
+        let (left, right, top, bottom) = (80i32, 190i32, 48i32, 50i32);
         let (pw, ph) = (w as i32 - left - right, h as i32 - top - bottom);
         let fx = |x: f64| if self.log_x { x.max(1e-300).log10() } else { x };
         let pts: Vec<(f64, f64)> = self
@@ -199,7 +200,7 @@ impl LineChart {
             .flat_map(|(_, p)| p.iter().copied())
             .filter(|(x, y)| x.is_finite() && y.is_finite() && (!self.log_x || *x > 0.0))
             .collect();
-        c.text(&self.title, left, 20, true);
+        c.text(&self.title, 8, 16, true);
         let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
             (
                 f64::INFINITY,
@@ -295,9 +296,9 @@ impl FieldPicture {
     pub fn render(&self) -> Canvas {
         let (w, h) = (800u32, 560u32);
         let mut c = Canvas::new(w, h);
-        let (left, right, top, bottom) = (80i32, 110i32, 34i32, 50i32);
+        let (left, right, top, bottom) = (80i32, 110i32, 48i32, 50i32);
         let (pw, ph) = (w as i32 - left - right, h as i32 - top - bottom);
-        c.text(&self.title, left, 20, true);
+        c.text(&self.title, 8, 16, true);
         let fin: Vec<&(f64, f64, f64)> = self.points.iter().filter(|p| p.2.is_finite()).collect();
         let (mut x0, mut x1, mut y0, mut y1, mut v0, mut v1) = fin.iter().fold(
             (
