@@ -319,20 +319,21 @@ impl AwjCase {
     pub fn validate(&self) -> Vec<Issue> {
         let root = FieldPath::root();
         let mut c = Checker::default();
-        let solid = |name: &str| {
-            matches!(
+        let solid_material = |c: &mut Checker, path: FieldPath, name: &str| {
+            let solid = matches!(
                 self.materials.get(name),
                 Some(Material::Elastic { .. } | Material::JohnsonCook { .. })
-            )
+            );
+            if !solid {
+                c.fail(
+                    path,
+                    format!("'{name}' is not a solid material of this file"),
+                );
+            }
         };
         let w = &self.workpiece;
         let wp = root.field("workpiece");
-        if !solid(&w.material) {
-            c.fail(
-                wp.field("material"),
-                format!("'{}' is not a solid material of this file", w.material),
-            );
-        }
+        solid_material(&mut c, wp.field("material"), &w.material);
         let (size, zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
         if !(size.min_element() > 0.0 && size.is_finite()) {
             c.fail(
@@ -369,12 +370,7 @@ impl AwjCase {
         }
         let a = &self.abrasive;
         let ap = root.field("abrasive");
-        if !solid(&a.material) {
-            c.fail(
-                ap.field("material"),
-                format!("'{}' is not a solid material of this file", a.material),
-            );
-        }
+        solid_material(&mut c, ap.field("material"), &a.material);
         c.positive(ap.field("element_size"), "element size (m)", a.element_size);
         c.positive(
             ap.field("nominal_diameter"),
