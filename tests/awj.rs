@@ -48,7 +48,6 @@ fn the_jet_slows_the_particle_and_every_measurement_is_there() {
 }
 
 #[test]
-#[ignore = "MISSED: the full 4 mm jet at 60 um fails numerically (abrasive node at 23 km/s at 0.87 us, energy +5.5%); run with --ignored"]
 fn trimming_the_jet_keeps_the_impact_velocity_within_one_percent() {
     // The trim rule keeps T (c0 + v_w) / 2 of the 4 mm jet (1.8 mm here); the full jet
     // must give the same impact velocity within 1%.
@@ -231,4 +230,86 @@ fn a_bad_study_file_is_named_with_its_line_and_field() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("tiny.ron:1:"));
+}
+
+/// Decoded RGB pixels of a PNG written by kerf.
+fn png_pixels(path: &std::path::Path) -> Vec<[u8; 3]> {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf[..info.buffer_size()]
+        .chunks(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect()
+}
+
+#[test]
+fn play_draws_the_crater_and_writes_the_paraview_series() {
+    let rec = out_path("awj_pictures");
+    let dir = rec.with_extension("d");
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = load_scene(
+        "awj/default_no_jet.ron",
+        &[(
+            "    radial_position: 0.0,",
+            "    radial_position: 0.0,\n    resolution_scale: 3.0,",
+        )],
+    );
+    let r = simulation(s, &rec, 2).run(|_| {}).unwrap();
+    assert_eq!(r.status, "stopped", "{}", r.reason);
+    let (rec_s, dir_s) = (rec.to_str().unwrap(), dir.to_str().unwrap());
+
+    let (code, out, err) = kerf(&["play", rec_s, "--pictures", dir_s]);
+    assert_eq!(code, Some(0), "{err}");
+    let written: Vec<std::path::PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    let find = |what: &str| {
+        written
+            .iter()
+            .find(|p| p.to_string_lossy().ends_with(&format!("_{what}.png")))
+            .unwrap_or_else(|| panic!("no {what} picture in {out}"))
+            .clone()
+    };
+    // No fluid in this run: the two crater pictures only.
+    assert_eq!(written.len(), 2, "{out}");
+    // The section shows the particle (grey) over the plate, coloured by plastic strain: the
+    // ramp's top (red, the most strained element) is there.
+    let pixels = png_pixels(&find("crater_section"));
+    assert!(pixels.contains(&[150, 150, 150]));
+    assert!(
+        pixels
+            .iter()
+            .filter(|p| p[0] > 150 && p[1] < 80 && p[2] < 80)
+            .count()
+            > 10
+    );
+    assert!(png_pixels(&find("crater_top")).len() > 100_000);
+
+    let vtk = dir.join("vtk");
+    let (code, out, err) = kerf(&["play", rec_s, "--vtk", vtk.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("open it in ParaView"), "{out}");
+    let pvd = std::fs::read_to_string(vtk.join("awj_pictures.pvd")).unwrap();
+    let listed = pvd.matches("<DataSet ").count();
+    let files = std::fs::read_dir(&vtk)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "vtu")
+        })
+        .count();
+    // Two solids at every snapshot, each listed in the series.
+    assert!(
+        listed >= 4 && listed == files,
+        "{listed} datasets, {files} files"
+    );
+    let first = std::fs::read_to_string(vtk.join("awj_pictures_workpiece_00000.vtu")).unwrap();
+    assert!(first.contains("Name=\"plastic_strain\"") && first.contains("NumberOfCells="));
 }

@@ -1,6 +1,7 @@
 //! The `kerf` command line: `run`, `check`, `play`.
 
 mod check;
+mod pictures;
 mod play;
 mod run;
 mod study;
@@ -66,6 +67,14 @@ pub enum Command {
         /// (solids with their element fields, particles with theirs).
         #[arg(long)]
         vtk: Option<PathBuf>,
+        /// Write PNG pictures of the impact to this folder: crater section (plastic strain)
+        /// and top view (damage), and the water's speed and pressure around the particle.
+        #[arg(long)]
+        pictures: Option<PathBuf>,
+        /// Times (s) of the pictures, comma separated; each uses the nearest snapshot
+        /// (default: the last).
+        #[arg(long, value_delimiter = ',')]
+        picture_times: Vec<f64>,
     },
     /// Run a parameter study (`Study(..)` file): the cases not finished yet, several at
     /// once; then the results table (CSV) and charts (PNG). Rerun to resume after a kill.
@@ -121,9 +130,12 @@ pub fn main() -> i32 {
             at,
             rows,
             vtk,
-        } => match vtk {
-            Some(dir) => vtk::write_series(&file, &dir),
-            None => play::play(&file, csv, json, at, rows),
+            pictures,
+            picture_times,
+        } => match (vtk, pictures) {
+            (Some(dir), _) => vtk::write_series(&file, &dir),
+            (None, Some(dir)) => pictures::write_pictures(&file, &dir, &picture_times),
+            (None, None) => play::play(&file, csv, json, at, rows),
         },
         Command::Study {
             file,

@@ -62,6 +62,14 @@ impl HexMesh {
         self.elements[element].map(|n| self.nodes[n as usize])
     }
 
+    /// Scales the mesh about `centre` so its volume is `volume` (shapes unchanged).
+    pub fn scale_to_volume(&mut self, centre: DVec3, volume: f64) {
+        let s = (volume / self.volume()).cbrt();
+        for p in self.nodes.iter_mut() {
+            *p = centre + s * (*p - centre);
+        }
+    }
+
     pub fn volume(&self) -> f64 {
         (0..self.elements.len())
             .map(|e| hex8::volume(&self.corners(e)))

@@ -290,6 +290,8 @@ pub struct FieldPicture {
     pub cell: f64,
     /// Colour range; default the values' range.
     pub range: Option<(f64, f64)>,
+    /// Points drawn in grey under the field (another body's section), same `cell`.
+    pub grey: Vec<(f64, f64)>,
 }
 
 impl FieldPicture {
@@ -300,28 +302,33 @@ impl FieldPicture {
         let (pw, ph) = (w as i32 - left - right, h as i32 - top - bottom);
         c.text(&self.title, 8, 16, true);
         let fin: Vec<&(f64, f64, f64)> = self.points.iter().filter(|p| p.2.is_finite()).collect();
-        let (mut x0, mut x1, mut y0, mut y1, mut v0, mut v1) = fin.iter().fold(
-            (
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-            ),
-            |a, p| {
+        let grey: Vec<(f64, f64, f64)> = self.grey.iter().map(|p| (p.0, p.1, f64::NAN)).collect();
+        let (mut x0, mut x1, mut y0, mut y1, mut v0, mut v1) =
+            fin.iter().copied().chain(&grey).fold(
                 (
-                    a.0.min(p.0),
-                    a.1.max(p.0),
-                    a.2.min(p.1),
-                    a.3.max(p.1),
-                    a.4.min(p.2),
-                    a.5.max(p.2),
-                )
-            },
-        );
-        if fin.is_empty() {
-            (x0, x1, y0, y1, v0, v1) = (0.0, 1.0, 0.0, 1.0, 0.0, 1.0);
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                ),
+                |a, p| {
+                    (
+                        a.0.min(p.0),
+                        a.1.max(p.0),
+                        a.2.min(p.1),
+                        a.3.max(p.1),
+                        if p.2.is_finite() { a.4.min(p.2) } else { a.4 },
+                        if p.2.is_finite() { a.5.max(p.2) } else { a.5 },
+                    )
+                },
+            );
+        if fin.is_empty() && grey.is_empty() {
+            (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+        }
+        if !(v0.is_finite() && v1.is_finite()) {
+            (v0, v1) = (0.0, 1.0);
         }
         if let Some(r) = self.range {
             (v0, v1) = r;
@@ -335,7 +342,16 @@ impl FieldPicture {
         let scale = (pw as f64 / (x1 - x0)).min(ph as f64 / (y1 - y0));
         let px = |x: f64| left + ((x - x0) * scale).round() as i32;
         let py = |y: f64| top + ph - ((y - y0) * scale).round() as i32;
-        let side = ((self.cell * scale).ceil() as u32).max(1);
+        let side = (self.cell * scale).ceil() as u32 + 1; // one pixel of overlap: no seams
+        for p in &grey {
+            c.rect(
+                px(p.0 - half),
+                py(p.1 + half),
+                side,
+                side,
+                Rgb888::new(150, 150, 150),
+            );
+        }
         for p in &fin {
             let t = (p.2 - v0) / (v1 - v0);
             let rgb = ramp(t);

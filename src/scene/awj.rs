@@ -593,6 +593,7 @@ impl AwjCase {
                 core_fraction: 0.4,
                 symmetry: Vec::new(),
                 refine_toward: None,
+                equal_volume: true,
             },
             Shape::TrapezoidalPrism {
                 base_length,
@@ -732,6 +733,11 @@ impl AwjCase {
             } else {
                 jet.length
             };
+            // A whole number of spacings: the lattice's layers are then exactly `spacing`
+            // apart from the front, and a trimmed jet's particles are a subset of the full
+            // jet's (otherwise the layers stretch with the length and the two runs start
+            // from different particles).
+            let length = (length / spacing).round().max(1.0) * spacing;
             derived.jet_length_m = Some(length);
             derived.jet_trim_length_m = Some(trim);
             bodies.push(Body::Fluid(FluidBody {
@@ -815,6 +821,41 @@ mod tests {
         assert!((momentum_transfer_speed(0.0, v_w) - 638.32).abs() < 1e-2);
         // r = 0.2: 0.04 - 0.314 + 0.8861 = 0.6121.
         assert!((momentum_transfer_speed(0.2, 1000.0) - 612.1).abs() < 1e-9);
+    }
+
+    #[test]
+    fn every_shape_has_the_nominal_volume_within_one_percent_at_20_um() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/awj/default.ron");
+        let mut case: AwjCase = super::super::ron_options()
+            .from_str(&std::fs::read_to_string(path).unwrap())
+            .unwrap();
+        // MODEL.md's shape sizes: each has the 180 um sphere's volume.
+        let shapes = [
+            Shape::Sphere { diameter: None },
+            Shape::TrapezoidalPrism {
+                base_length: 164.3e-6,
+                height: 164.3e-6,
+                depth: 164.3e-6,
+                top_length: None,
+            },
+            Shape::TriangularPrism {
+                side: 241.6e-6,
+                depth: 120.8e-6,
+            },
+            Shape::Icosahedron { edge: 111.9e-6 },
+        ];
+        let rotation = DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.7);
+        for shape in shapes {
+            case.abrasive.shape = shape;
+            assert_eq!(case.abrasive.element_size, 20e-6);
+            let mesh =
+                super::super::spawn::build_mesh(&case.abrasive_mesh(DVec3::ZERO, rotation)).0;
+            let q = mesh.quality();
+            let error = q.volume_m3 / case.nominal_volume() - 1.0;
+            // The bound: 1% of the analytic volume at the reference 20 um.
+            assert!(error.abs() < 0.01, "{shape:?}: volume error {error}");
+            assert!(q.min_jacobian_ratio > 0.2, "{shape:?}: {q:?}");
+        }
     }
 
     #[test]

@@ -542,6 +542,12 @@ pub enum Mesh {
         /// Grade the mesh toward the surface point in this direction (e.g. the first contact).
         #[serde(default)]
         refine_toward: Option<PoleGrading>,
+        /// Scale the mesh about its centre so its volume (and mass) is the ball's: the
+        /// flat-faced hexahedra inscribed in the sphere miss about `3 h^2 / (8 R^2)` of it
+        /// (1.7% for a 180 um ball at 20 um). The surface nodes then lie a third of that
+        /// (0.6%) outside the radius. Off by default (the Hertz references use the radius).
+        #[serde(default)]
+        equal_volume: bool,
     },
     /// Prism of trapezoidal section (parallel sides `base_length` and `top_length`,
     /// `height` apart) and `depth` along z, centroid at `centre`. Built leading with a base

@@ -82,11 +82,15 @@ pub fn build_mesh(spec: &Mesh) -> (HexMesh, Vec<(usize, f64)>) {
             core_fraction,
             symmetry,
             refine_toward,
+            equal_volume,
         } => {
             let c = DVec3::from(*centre);
             let mut m = mesh::sphere(c, *radius, *element_size, *core_fraction);
             if let Some(g) = refine_toward {
                 mesh::grade_toward(&mut m, c, DVec3::from(g.direction), g.ratio);
+            }
+            if *equal_volume {
+                m.scale_to_volume(c, 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
             }
             let axes: Vec<(usize, f64)> =
                 symmetry.iter().map(|a| (a.index(), c[a.index()])).collect();

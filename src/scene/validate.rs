@@ -745,6 +745,7 @@ fn check_mesh(c: &mut Checker, p: FieldPath, mesh: &Mesh) {
             core_fraction,
             symmetry,
             refine_toward,
+            ..
         } => {
             if let Some(g) = refine_toward {
                 let gp = p.field("refine_toward");

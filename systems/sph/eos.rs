@@ -141,6 +141,15 @@ impl FluidMaterial {
         self.eos.sound_speed(self.density_kg_m3, rho)
     }
 
+    /// The density below which the tension cut-off holds the pressure (kg/m^3), or 0 when
+    /// there is no cut-off in tension.
+    pub fn cavitation_density(&self) -> f64 {
+        match self.min_pressure_pa {
+            Some(min) if min <= 0.0 => self.eos.density_at(self.density_kg_m3, min),
+            _ => 0.0,
+        }
+    }
+
     /// The sound speed at rest, `c(rho0)` (m/s).
     pub fn reference_sound_speed(&self) -> f64 {
         self.sound_speed(self.density_kg_m3)
@@ -224,6 +233,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_cavitation_density_is_where_the_cut_off_starts() {
+        let mut water = FluidMaterial {
+            density_kg_m3: 1000.0,
+            eos: WATER,
+            viscosity_pa_s: 0.0,
+            min_pressure_pa: Some(-1e5),
+        };
+        // Linear water: rho0 (1 + p / (rho0 c0^2)) = 1000 (1 - 1e5 / 2.1025e9).
+        let rho = water.cavitation_density();
+        assert!(
+            (rho - 1000.0 * (1.0 - 1e5 / 2.1025e9)).abs() < 1e-9,
+            "{rho}"
+        );
+        assert!((water.pressure(rho) + 1e5).abs() < 1e-6);
+        assert_eq!(water.pressure(0.5 * rho), -1e5);
+        // No cut-off in tension (none, or a positive floor): no density floor.
+        water.min_pressure_pa = None;
+        assert_eq!(water.cavitation_density(), 0.0);
+        water.min_pressure_pa = Some(1e3);
+        assert_eq!(water.cavitation_density(), 0.0);
     }
 
     #[test]

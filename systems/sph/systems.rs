@@ -119,6 +119,11 @@ pub fn kernel_sums(
     // Density and pressure of the real particles.
     let dt_prev = clock.dt_prev_s;
     let mut bad: Option<usize> = None;
+    let cavitation: Vec<f64> = ws
+        .fluids
+        .iter()
+        .map(|f| f.material.cavitation_density())
+        .collect();
     for slot in 0..n {
         let k = ws.rank[slot] as usize;
         let out = ws.density_out[k];
@@ -127,19 +132,28 @@ pub fn kernel_sums(
         // force pass assumes). Only where that would halve the density in one step (a
         // particle flying off into a spray) does it switch to d(ln rho)/dt = rho_dot/rho,
         // which keeps the density positive.
+        //
+        // Below the tension cut-off's density the pressure no longer changes, and the
+        // continuity density is held there (the liquid cavitates: the particles part, their
+        // volumes m/rho do not grow). Left free, a particle in an opening gap (water under a
+        // rising particle) fell from 1000 to 1 kg/m^3 in a few steps and its p/rho^2 forces
+        // flung the solid's nodes at 1e5 m/s. (Summation densities cannot run away: each
+        // keeps its own kernel term.)
+        let fluid = ws.particle_fluid[slot] as usize;
         let rho = match ws.params.density {
             DensityMethod::Continuity => {
                 let rho_old = ws.sorted.rho[k];
                 let linear = rho_old + dt_prev * out.rate;
-                if linear > 0.5 * rho_old {
+                let rho = if linear > 0.5 * rho_old {
                     linear
                 } else {
                     rho_old * (dt_prev * out.rate / rho_old).exp()
-                }
+                };
+                rho.max(cavitation[fluid])
             }
             DensityMethod::Summation => out.sum,
         };
-        let material = &ws.fluids[ws.particle_fluid[slot] as usize].material;
+        let material = &ws.fluids[fluid].material;
         let p = material.pressure(rho);
         if !(rho > 0.0 && p.is_finite()) && bad.is_none() {
             bad = Some(slot);
