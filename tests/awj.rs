@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use kerf::record::messages::ImpactResult;
+use kerf::scene::SceneFile;
 use kerf::study::StudyFile;
 use kerf::study::runner::{StudyOptions, finished, result_path, run_study};
 
@@ -94,6 +95,34 @@ fn the_particle_alone_erodes_the_plate_at_40_um() {
     );
     assert!(i.eroded_volume_m3 > 0.0);
     assert!(i.crater_depth_m > 0.0);
+}
+
+#[test]
+#[ignore = "MISSED in CI: with the jet nothing erodes robustly at 60-40 um (0 or 5 elements at 40 um as the spacing moves by one ulp); the 30 um rung takes about 20 minutes; run with --ignored"]
+fn the_default_case_with_the_jet_erodes_at_30_um() {
+    // The check on the default case itself (jet on): the slowed particle still
+    // erodes the plate, at a lower impact velocity than it started with. The case is the
+    // 30 um rung of `kerf converge` (same code path), which eroded 1.12e-12 m^3 at 402 m/s.
+    let path = scene_path("awj/default.ron");
+    let base = SceneFile::load(&path).unwrap();
+    let (case, _) = base.awj.clone().unwrap();
+    let scene =
+        SceneFile::from_awj_case(&path, base.source.clone(), case.at_element_size(30e-6)).unwrap();
+    let r = unrecorded(scene, 2).run(|_| {}).unwrap();
+    assert_eq!(r.status, "stopped", "{}", r.reason);
+    let i = r.impact.unwrap();
+    println!(
+        "30 um, jet: impact {:.2} m/s at {:.4e} s, eroded {:.4e} m^3 ({} elements), crater {:.1} um deep, rebound {:?} J, {} steps",
+        i.impact_speed_m_s.unwrap(),
+        i.impact_time_s.unwrap(),
+        i.eroded_volume_m3,
+        i.eroded_elements,
+        i.crater_depth_m * 1e6,
+        i.rebound_kinetic_energy_j,
+        r.steps
+    );
+    assert!(i.eroded_volume_m3 > 0.0);
+    assert!(i.impact_speed_m_s.unwrap() < 638.0);
 }
 
 #[test]

@@ -82,21 +82,11 @@ pub fn converge(
         path: dir.clone(),
         message: e.to_string(),
     })?;
-    let ratio = case
-        .jet
-        .as_ref()
-        .map(|j| j.spacing / case.workpiece.element_size);
+    let ratio = case.spacing_ratio();
     let mut rungs = Vec::new();
     for &um in sizes_um {
         let h = um * 1e-6;
-        let mut c = case.clone();
-        c.resolution_scale = 1.0;
-        c.workpiece.element_size = h;
-        c.workpiece.coarse_element_size = c.workpiece.coarse_element_size.max(h);
-        c.abrasive.element_size = h;
-        if let (Some(j), Some(r)) = (c.jet.as_mut(), ratio) {
-            j.spacing = h * r;
-        }
+        let c = case.at_element_size(h);
         let mut scene = SceneFile::from_awj_case(&base.path, base.source.clone(), c)?;
         scene.scene.output.channels = vec![Channel::Stats, Channel::Events];
         let mcap = dir.join(format!("h{um}um.mcap"));

@@ -574,6 +574,29 @@ impl AwjCase {
         }
     }
 
+    /// The case at element size `h` (m) in the impact zone and the particle, the particle
+    /// spacing in the case's ratio to it, the far field's cells kept (at least `h`): one
+    /// rung of `kerf converge`.
+    pub fn at_element_size(&self, h: f64) -> AwjCase {
+        let mut c = self.clone();
+        let ratio = self.spacing_ratio();
+        c.resolution_scale = 1.0;
+        c.workpiece.element_size = h;
+        c.workpiece.coarse_element_size = c.workpiece.coarse_element_size.max(h);
+        c.abrasive.element_size = h;
+        if let (Some(j), Some(r)) = (c.jet.as_mut(), ratio) {
+            j.spacing = h * r;
+        }
+        c
+    }
+
+    /// The jet's particle spacing over the element size (no jet: none).
+    pub fn spacing_ratio(&self) -> Option<f64> {
+        self.jet
+            .as_ref()
+            .map(|j| j.spacing / self.workpiece.element_size)
+    }
+
     /// The particle's mesh generator centred at `centre`, turned by `rotation`.
     fn abrasive_mesh(&self, centre: DVec3, rotation: DQuat) -> Mesh {
         let h = self.abrasive.element_size * self.resolution_scale;
