@@ -121,6 +121,15 @@ pub fn write_pictures(file: &Path, dir: &Path, times: &[f64]) -> Result<i32, Ker
                 .map(|e| (x[e], y[e], e))
                 .collect()
         };
+        // The particle's section, drawn grey in the crater and the water pictures.
+        let grey_points: Vec<(f64, f64)> = grey_cols
+            .map(|g| {
+                section_of(g, None)
+                    .into_iter()
+                    .map(|(x, y, _)| (x * UM, y * UM))
+                    .collect()
+            })
+            .unwrap_or_default();
         let t_us = elements.time_s * 1e6;
         let plastic = cols.get("plastic_strain").unwrap_or(&[]);
         let section = FieldPicture {
@@ -137,14 +146,7 @@ pub fn write_pictures(file: &Path, dir: &Path, times: &[f64]) -> Result<i32, Ker
                 .collect(),
             cell: cell * UM,
             range: None,
-            grey: grey_cols
-                .map(|g| {
-                    section_of(g, None)
-                        .into_iter()
-                        .map(|(x, y, _)| (x * UM, y * UM))
-                        .collect()
-                })
-                .unwrap_or_default(),
+            grey: grey_points.clone(),
         };
         written.push(save(&section, dir, &tag, "crater_section")?);
 
@@ -210,14 +212,6 @@ pub fn write_pictures(file: &Path, dir: &Path, times: &[f64]) -> Result<i32, Ker
                 .into_iter()
                 .filter(|&i| (z[i] - centre.z).abs() <= 0.5 * spacing)
                 .collect();
-            let grey_points: Vec<(f64, f64)> = grey_cols
-                .map(|g| {
-                    section_of(g, None)
-                        .into_iter()
-                        .map(|(x, y, _)| (x * UM, y * UM))
-                        .collect()
-                })
-                .unwrap_or_default();
             for (field, label, scale, unit) in [
                 ("speed", "water_speed", 1.0, "speed (m/s)"),
                 ("pressure", "water_pressure", 1e-6, "pressure (MPa)"),
