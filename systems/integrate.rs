@@ -182,6 +182,7 @@ pub fn central_difference(
             summary.fastest_node = s.fastest.map(|i| ws.node_entity[i as usize]);
         }
     }
+    timings.counts.points_integrated += n as u64;
     timings.add(SimSet::Integrate, started);
 }
 

@@ -185,10 +185,28 @@ impl Failure {
 }
 
 /// Wall-clock seconds spent in kerf's own systems per stage during the last step
-/// (indexed by [`SimSet::index`]), for the per-stage counters in `/stats`.
+/// (indexed by [`SimSet::index`]) and the work they did, for the per-stage counters in
+/// `/stats` (the SPH stages count theirs in [`crate::sph::SphCounters`]).
 #[derive(Resource, Clone, Copy, Debug, Default)]
 pub struct StageTimings {
     pub seconds: [f64; SimSet::COUNT],
+    pub counts: StageCounts,
+    /// When the step began (set before the first stage): the whole step's wall time,
+    /// schedule and user systems included, is measured from here.
+    pub step_started: Option<std::time::Instant>,
+}
+
+/// What kerf's FE stages did in one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StageCounts {
+    /// StressUpdate: hex8 elements updated.
+    pub elements_updated: u64,
+    /// Integrate: FE nodes and SPH particles advanced.
+    pub points_integrated: u64,
+    /// Contact: points searched for contact (FE surface nodes and particles), and those
+    /// found in contact.
+    pub contact_points: u64,
+    pub contacts: u64,
 }
 
 impl StageTimings {
@@ -196,8 +214,11 @@ impl StageTimings {
         self.seconds[set.index()] += since.elapsed().as_secs_f64();
     }
 
+    /// Starts a step: clears the timings and counts.
     pub fn clear(&mut self) {
         self.seconds = [0.0; SimSet::COUNT];
+        self.counts = StageCounts::default();
+        self.step_started = Some(std::time::Instant::now());
     }
 }
 

@@ -127,6 +127,7 @@ pub fn hex8_stress_update(
             });
         }
     }
+    timings.counts.elements_updated += ne as u64;
     timings.add(SimSet::StressUpdate, started);
 }
 

@@ -43,6 +43,10 @@ fn run_then_play_in_every_form() {
         out.contains("stats:")
             && out.contains("contact_begin")
             && out.contains("time in kerf's stages")
+            && out.contains("ms wall")
+            && out.contains("element-cycles/s")
+            && out.contains("points searched"),
+        "{out}"
     );
 
     let (code, csv, _) = kerf(&["play", rec_s, "--csv", "-"]);

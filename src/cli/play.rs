@@ -106,28 +106,7 @@ pub fn play(
             );
         }
         print_fluid_table(&run.stats, rows);
-        let stage_totals: Vec<f64> = (0..run.stats[0].stage_time_s.len())
-            .map(|k| {
-                run.stats
-                    .iter()
-                    .map(|s| s.stage_time_s.get(k).copied().unwrap_or(0.0))
-                    .sum()
-            })
-            .collect();
-        let total: f64 = stage_totals.iter().sum();
-        if total > 0.0 {
-            let names = kerf_systems::SimSet::ALL;
-            let parts: Vec<String> = names
-                .iter()
-                .zip(&stage_totals)
-                .filter(|(_, t)| **t > 0.0)
-                .map(|(s, t)| format!("{} {:.1}%", s.name(), 100.0 * t / total))
-                .collect();
-            println!(
-                "  time in kerf's stages (recorded steps): {}",
-                parts.join(", ")
-            );
-        }
+        print_stage_summary(&run.stats);
     }
     if !run.events.is_empty() {
         println!("events:");
@@ -441,4 +420,95 @@ pub fn write_csv(stats: &[StatsRecord], path: &Path) -> Result<(), KerfError> {
         writeln!(out, "{}", row.join(",")).map_err(io)?;
     }
     out.flush().map_err(io)
+}
+
+/// Where the recorded steps' time went: each stage's mean time per step, its share of
+/// kerf's stages, its work per step and the rate it did it at.
+fn print_stage_summary(stats: &[StatsRecord]) {
+    let n = stats.len() as f64;
+    let per_step = |k: usize| -> f64 {
+        stats
+            .iter()
+            .map(|s| s.stage_time_s.get(k).copied().unwrap_or(0.0))
+            .sum::<f64>()
+            / n
+    };
+    let stages: Vec<(kerf_systems::SimSet, f64)> = kerf_systems::SimSet::ALL
+        .iter()
+        .enumerate()
+        .map(|(k, s)| (*s, per_step(k)))
+        .collect();
+    let total: f64 = stages.iter().map(|(_, t)| t).sum();
+    if total <= 0.0 {
+        return;
+    }
+    let parts: Vec<String> = stages
+        .iter()
+        .filter(|(_, t)| *t > 0.0)
+        .map(|(s, t)| format!("{} {:.1}%", s.name(), 100.0 * t / total))
+        .collect();
+    println!(
+        "  time in kerf's stages (recorded steps): {}",
+        parts.join(", ")
+    );
+    let mean = |f: &dyn Fn(&StatsRecord) -> f64| stats.iter().map(f).sum::<f64>() / n;
+    let step_wall = mean(&|s| s.step_wall_s);
+    if step_wall > 0.0 {
+        println!(
+            "  per step: {:.2} ms wall, {:.2} ms ({:.1}%) of it in kerf's stages (the rest: schedule, diagnostics, recording, user systems)",
+            1e3 * step_wall,
+            1e3 * total,
+            100.0 * total / step_wall
+        );
+    }
+    let pairs = mean(&|s| s.fluids.iter().map(|f| f.pair_interactions as f64).sum());
+    let particles = mean(&|s| s.fluids.iter().map(|f| f.particles as f64).sum());
+    let ghosts = mean(&|s| s.fluids.iter().map(|f| f.ghosts as f64).sum());
+    let elements = mean(&|s| s.counts.elements_updated as f64);
+    let points = mean(&|s| s.counts.points_integrated as f64);
+    let contact_points = mean(&|s| s.counts.contact_points as f64);
+    let contacts = mean(&|s| s.counts.contacts as f64);
+    let rate = |work: f64, t: f64| if t > 0.0 { work / t } else { 0.0 };
+    let k = |x: f64| thousands(x.round() as usize);
+    println!(
+        "  {:<16} {:>10} {:>7}  work per step (mean)",
+        "stage", "ms/step", "share"
+    );
+    for (stage, t) in stages.iter().filter(|(_, t)| *t > 0.0) {
+        use kerf_systems::SimSet as S;
+        let work = match stage {
+            S::NeighbourGrid if particles > 0.0 => {
+                format!("{} particles, {} ghosts", k(particles), k(ghosts))
+            }
+            S::KernelSums if pairs > 0.0 => format!(
+                "{} pair interactions ({:.2e} pairs/s)",
+                k(pairs),
+                rate(pairs, *t)
+            ),
+            S::StressUpdate if elements > 0.0 => format!(
+                "{} elements ({:.2e} element-cycles/s)",
+                k(elements),
+                rate(elements, *t)
+            ),
+            S::Contact if contact_points > 0.0 => {
+                format!(
+                    "{} points searched, {} in contact",
+                    k(contact_points),
+                    k(contacts)
+                )
+            }
+            S::Integrate if points > 0.0 => format!(
+                "{} nodes and particles ({:.2e} points/s)",
+                k(points),
+                rate(points, *t)
+            ),
+            _ => String::new(),
+        };
+        println!(
+            "  {:<16} {:>10.3} {:>6.1}%  {work}",
+            stage.name(),
+            1e3 * t,
+            100.0 * t / total
+        );
+    }
 }

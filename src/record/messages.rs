@@ -67,6 +67,14 @@ pub struct StatsRecord {
     pub contacts: Vec<ContactStats>,
     /// Seconds spent in kerf's systems per stage this step, in stage order.
     pub stage_time_s: Vec<f64>,
+    /// The whole step's wall time up to recording: kerf's stages, the schedule's own work
+    /// and any user systems (absent in recordings before these counters).
+    #[serde(default, deserialize_with = "lenient::number")]
+    pub step_wall_s: f64,
+    /// What the FE stages did this step (elements updated, points integrated, contact
+    /// points searched and in contact); the SPH counts are in `fluids`.
+    #[serde(default)]
+    pub counts: kerf_systems::resources::StageCounts,
     /// Wall-clock seconds since the run started.
     #[serde(deserialize_with = "lenient::number")]
     pub wall_time_s: f64,

@@ -75,9 +75,23 @@ pub fn stats() -> String {
         "energy_balance_error",
         "max_speed_m_s",
         "wall_time_s",
+        "step_wall_s",
     ] {
         props.push((k, NUMBER.into()));
     }
+    props.push((
+        "counts",
+        object(
+            "counts",
+            &[
+                "elements_updated",
+                "points_integrated",
+                "contact_points",
+                "contacts",
+            ]
+            .map(|k| (k, r#"{"type":"integer"}"#.into())),
+        ),
+    ));
     props.push(("bodies", array(&body)));
     props.push(("walls", array(&wall)));
     props.push(("stage_time_s", array(NUMBER)));

@@ -190,6 +190,10 @@ pub fn stats_record(
             })
             .collect(),
         stage_time_s: timings.seconds.to_vec(),
+        step_wall_s: timings
+            .step_started
+            .map_or(0.0, |t| t.elapsed().as_secs_f64()),
+        counts: timings.counts,
         wall_time_s: started.elapsed().as_secs_f64(),
     }
 }

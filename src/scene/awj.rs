@@ -613,7 +613,13 @@ impl AwjCase {
                 centre: c,
                 radius: 0.5 * diameter.unwrap_or(self.abrasive.nominal_diameter),
                 element_size: h,
-                core_fraction: 0.4,
+                // A large, rounded core: the smallest cells, beside the core's corners, set the
+                // run's time step. At 20 um these values give a stable step 1.73 times the
+                // cube core's (0.4, 0: 6.7e-10 against 3.9e-10 s; `kerf check`), with the
+                // surface cells unchanged, radial layers of about one element size, and a
+                // smallest Jacobian ratio of 0.29 (0.34 before).
+                core_fraction: 0.6,
+                core_rounding: 0.6,
                 symmetry: Vec::new(),
                 refine_toward: None,
                 equal_volume: true,

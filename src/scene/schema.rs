@@ -535,6 +535,11 @@ pub enum Mesh {
         /// Inner cube half-width over the radius.
         #[serde(default = "default_core_fraction")]
         core_fraction: f64,
+        /// How far (0 to 1) the inner cube is rounded toward a ball: 0 (the default) keeps
+        /// the cube. Rounding opens the shell cells beside the cube's corners, the smallest
+        /// of the mesh, which set the stable time step (see `kerf check`).
+        #[serde(default)]
+        core_rounding: f64,
         /// Keep only the positive side of the plane through the centre normal to each listed
         /// axis, and fix the normal motion of the nodes on that plane (a symmetry plane).
         #[serde(default)]

@@ -80,12 +80,13 @@ pub fn build_mesh(spec: &Mesh) -> (HexMesh, Vec<(usize, f64)>) {
             radius,
             element_size,
             core_fraction,
+            core_rounding,
             symmetry,
             refine_toward,
             equal_volume,
         } => {
             let c = DVec3::from(*centre);
-            let mut m = mesh::sphere(c, *radius, *element_size, *core_fraction);
+            let mut m = mesh::sphere(c, *radius, *element_size, *core_fraction, *core_rounding);
             if let Some(g) = refine_toward {
                 mesh::grade_toward(&mut m, c, DVec3::from(g.direction), g.ratio);
             }

@@ -743,6 +743,7 @@ fn check_mesh(c: &mut Checker, p: FieldPath, mesh: &Mesh) {
             radius,
             element_size,
             core_fraction,
+            core_rounding,
             symmetry,
             refine_toward,
             ..
@@ -772,10 +773,20 @@ fn check_mesh(c: &mut Checker, p: FieldPath, mesh: &Mesh) {
                     format!("element size {element_size} must be smaller than the radius {radius}"),
                 );
             }
-            if !(*core_fraction >= 0.1 && *core_fraction <= 0.55) {
+            if !(*core_rounding >= 0.0 && *core_rounding <= 1.0) {
+                c.fail(
+                    p.field("core_rounding"),
+                    format!("core rounding must lie in [0, 1], got {core_rounding}"),
+                );
+            }
+            // The core's corners reach this fraction of the radius (sqrt 3 of the half-width
+            // for the cube, the half-width itself for the fully rounded core); 0.95 leaves
+            // the shell a layer at the corners.
+            let reach = core_fraction * ((1.0 - core_rounding) * 3f64.sqrt() + core_rounding);
+            if !(*core_fraction >= 0.1 && reach <= 0.953) {
                 c.fail(
                     p.field("core_fraction"),
-                    format!("core fraction must lie in [0.1, 0.55] (the inner cube must fit inside the ball), got {core_fraction}"),
+                    format!("core fraction must be at least 0.1 and the core's corners must stay inside the ball (at most 0.95 of the radius: 0.55 for a cube core), got {core_fraction}, corners at {reach:.3} of the radius"),
                 );
             }
             let mut seen = HashSet::new();

@@ -314,9 +314,11 @@ pub fn fluid_surface(
     mut contact: ResMut<BodyContact>,
     ws: Res<SolidWorkspace>,
     exterior: Res<ExteriorFaces>,
+    mut timings: ResMut<StageTimings>,
     nodes: SurfaceNodes,
     bodies: Query<&Body>,
 ) {
+    let started = Instant::now();
     let n = ws.node_count();
     let (mut x, mut v) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
     let mut held = vec![[false; 3]; n];
@@ -336,6 +338,7 @@ pub fn fluid_surface(
             x: f.nodes.map(|i| x[i as usize]),
             v: f.nodes.map(|i| v[i as usize]),
         }));
+    timings.add(SimSet::NeighbourGrid, started);
 }
 
 /// Body id of each solid (in solid order).
@@ -713,7 +716,9 @@ pub fn body_contact(
         p.last_contact_s = Some(clock.time_s);
         p.peak_normal_force_n = p.peak_normal_force_n.max(p.normal_force_n);
     }
+    timings.counts.contact_points += (surface_nodes.len() + particle_data.len()) as u64;
     contact.surface = Some(surface);
+    timings.counts.contacts += contact.pairs.iter().map(|p| p.contacts as u64).sum::<u64>();
     timings.add(SimSet::Contact, started);
 }
 

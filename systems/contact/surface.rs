@@ -7,10 +7,8 @@
 //! closest point has barycentric weights on the four corners that sum to one: the weights
 //! that spread a contact force onto the face's nodes (momentum-conserving by construction).
 
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
-
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// One exterior face: four node slots (counter-clockwise seen from outside), its body.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,32 +99,6 @@ pub fn closest_on_quad(p: DVec3, x: [DVec3; 4]) -> ClosestPoint {
     best.expect("four triangles").1
 }
 
-/// A multiply-rotate hash for cell coordinates (the standard SipHash was 3% of a contact run).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct CellHasher(u64);
-
-impl Hasher for CellHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.write_u64(*b as u64);
-        }
-    }
-    fn write_u64(&mut self, i: u64) {
-        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x517c_c1b7_2722_0a95);
-    }
-    fn write_i64(&mut self, i: i64) {
-        self.write_u64(i as u64);
-    }
-    fn write_usize(&mut self, i: usize) {
-        self.write_u64(i as u64);
-    }
-}
-
-type CellMap = HashMap<[i64; 3], Vec<u32>, BuildHasherDefault<CellHasher>>;
-
 /// Centre and radius of a sphere around each face: a cheap lower bound on the distance
 /// from a point, to skip faces farther than the nearest found so far.
 pub fn bounding_spheres(faces: &[Face], x: &[DVec3]) -> Vec<(DVec3, f64)> {
@@ -143,18 +115,40 @@ pub fn bounding_spheres(faces: &[Face], x: &[DVec3]) -> Vec<(DVec3, f64)> {
 
 /// Broad phase: faces binned on a uniform grid by their bounding boxes grown by a margin.
 /// Queries return candidates in face order, so results do not depend on threads.
+///
+/// Rebuilt every step, so built flat, by a counting sort: a dense array of cells over the
+/// grown boxes' bounding box gives each cell the range of its faces in one array (a hash
+/// map of a vector of faces per cell cost 25 ms a step for the 33,000 faces of the
+/// reference AWJ case).
 #[derive(Clone, Debug, Default)]
 pub struct FaceGrid {
     cell_m: f64,
-    cells: CellMap,
+    /// Cell coordinates of the array's first cell, and cells along each axis.
+    origin: [i64; 3],
+    dims: [i64; 3],
+    /// The faces of cell c are `faces[start[c]..start[c + 1]]`, in face order.
+    start: Vec<u32>,
+    faces: Vec<u32>,
+}
+
+/// Most cells the dense array may have per binned (cell, face) pair, plus a few thousand:
+/// beyond that (bodies flown far apart) the cells are made larger.
+const CELLS_PER_ENTRY: i64 = 8;
+
+/// `floor(v)` as an integer, without a libm call on the baseline x86-64 target.
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v { t - 1 } else { t }
 }
 
 impl FaceGrid {
     /// Bins `faces` (corner positions from `x` by slot), each box grown by `margin(face)`.
-    pub fn build(faces: &[Face], x: &[DVec3], margin: impl Fn(usize) -> f64) -> Self {
+    pub fn build(faces: &[Face], x: &[DVec3], margin: impl Fn(usize) -> f64 + Sync) -> Self {
         let boxes: Vec<(DVec3, DVec3)> = faces
-            .iter()
+            .par_iter()
             .enumerate()
+            .with_min_len(1024)
             .map(|(f, face)| {
                 let (mut lo, mut hi) =
                     (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -166,6 +160,9 @@ impl FaceGrid {
                 (lo - m, hi + m)
             })
             .collect();
+        if boxes.is_empty() {
+            return Self::default();
+        }
         // Cells as large as the median grown face: a query tests the faces of one cell, so
         // the few large faces of a graded mesh (binned into several cells each) must not set
         // the size for all (with the largest face's size the Hertz run spent 60% of its step
@@ -174,40 +171,83 @@ impl FaceGrid {
             .iter()
             .map(|(lo, hi)| (*hi - *lo).max_element())
             .collect();
-        let cell_m = if extents.is_empty() {
-            1.0
-        } else {
-            let mid = extents.len() / 2;
-            *extents.select_nth_unstable_by(mid, f64::total_cmp).1
+        let mid = extents.len() / 2;
+        let mut cell_m = extents
+            .select_nth_unstable_by(mid, f64::total_cmp)
+            .1
+            .max(1e-12);
+        let (lo, hi) = boxes.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), b| (lo.min(b.0), hi.max(b.1)),
+        );
+        let cells_of = |b: &(DVec3, DVec3), cell_m: f64| -> i64 {
+            (0..3)
+                .map(|a| floor_i64(b.1[a] / cell_m) - floor_i64(b.0[a] / cell_m) + 1)
+                .product()
+        };
+        let (origin, dims) = loop {
+            let origin = [0, 1, 2].map(|a| floor_i64(lo[a] / cell_m));
+            let dims = [0, 1, 2].map(|a| floor_i64(hi[a] / cell_m) - origin[a] + 1);
+            let entries: i64 = boxes.iter().map(|b| cells_of(b, cell_m)).sum();
+            let cells = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
+            if cells <= CELLS_PER_ENTRY * entries + 4096 {
+                break (origin, dims);
+            }
+            cell_m *= 2.0;
+        };
+        let index = move |i: i64, j: i64, k: i64| {
+            ((i - origin[0]) + dims[0] * ((j - origin[1]) + dims[1] * (k - origin[2]))) as usize
+        };
+        let ranges: Vec<([i64; 3], [i64; 3])> = boxes
+            .iter()
+            .map(|(lo, hi)| {
+                (
+                    [0, 1, 2].map(|a| floor_i64(lo[a] / cell_m)),
+                    [0, 1, 2].map(|a| floor_i64(hi[a] / cell_m)),
+                )
+            })
+            .collect();
+        let cells_in = |&(a, b): &([i64; 3], [i64; 3])| {
+            (a[2]..=b[2]).flat_map(move |k| {
+                (a[1]..=b[1]).flat_map(move |j| (a[0]..=b[0]).map(move |i| index(i, j, k)))
+            })
+        };
+        let cells = (dims[0] * dims[1] * dims[2]) as usize;
+        let mut start = vec![0u32; cells + 1];
+        for c in ranges.iter().flat_map(cells_in) {
+            start[c + 1] += 1;
         }
-        .max(1e-12);
-        let mut cells = CellMap::default();
-        for (f, (lo, hi)) in boxes.iter().enumerate() {
-            let (a, b) = (Self::cell(*lo, cell_m), Self::cell(*hi, cell_m));
-            for i in a[0]..=b[0] {
-                for j in a[1]..=b[1] {
-                    for k in a[2]..=b[2] {
-                        cells.entry([i, j, k]).or_default().push(f as u32);
-                    }
-                }
+        for c in 0..cells {
+            start[c + 1] += start[c];
+        }
+        let mut cursor = start.clone();
+        let mut binned = vec![0u32; start[cells] as usize];
+        for (f, r) in ranges.iter().enumerate() {
+            for c in cells_in(r) {
+                binned[cursor[c] as usize] = f as u32;
+                cursor[c] += 1;
             }
         }
-        Self { cell_m, cells }
-    }
-
-    fn cell(p: DVec3, cell_m: f64) -> [i64; 3] {
-        let c = (p / cell_m).floor();
-        [c.x as i64, c.y as i64, c.z as i64]
+        Self {
+            cell_m,
+            origin,
+            dims,
+            start,
+            faces: binned,
+        }
     }
 
     /// Faces whose grown box may contain `p`.
     pub fn candidates(&self, p: DVec3) -> &[u32] {
-        if self.cells.is_empty() {
+        if self.faces.is_empty() {
             return &[];
         }
-        self.cells
-            .get(&Self::cell(p, self.cell_m))
-            .map_or(&[], |v| v.as_slice())
+        let c = [0, 1, 2].map(|a| floor_i64(p[a] / self.cell_m) - self.origin[a]);
+        if (0..3).any(|a| c[a] < 0 || c[a] >= self.dims[a]) {
+            return &[];
+        }
+        let i = (c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])) as usize;
+        &self.faces[self.start[i] as usize..self.start[i + 1] as usize]
     }
 }
 

@@ -190,6 +190,7 @@ pub fn rigid_walls(
             if !wall.acts_on(*body) {
                 continue;
             }
+            timings.counts.contact_points += 1;
             let gap = wall.gap(x.0);
             let fn_ = match wall.method {
                 WallMethod::Kinematic => {
@@ -211,6 +212,7 @@ pub fn rigid_walls(
                 force.0 += f;
                 wall.force_n += f;
                 wall.nodes_in_contact += 1;
+                timings.counts.contacts += 1;
                 let c = &mut wall.contact[body.0 as usize];
                 c.force_n += fn_;
                 ws.contact_force[slot.0 as usize] += f;

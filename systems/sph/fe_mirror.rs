@@ -18,7 +18,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::contact::surface::{Face, FaceGrid, closest_on_quad};
+use crate::contact::surface::{Face, FaceGrid, bounding_spheres, closest_on_quad};
 
 /// One FE face this step: its nodes (slots), corner positions and velocities.
 #[derive(Clone, Copy, Debug)]
@@ -63,6 +63,7 @@ pub fn images(faces: &[FeFace], x: &[DVec3], v: &[DVec3], support: f64) -> Vec<F
         })
         .collect();
     let grid = FaceGrid::build(&quads, &corners, |_| support);
+    let bounds = bounding_spheres(&quads, &corners);
     x.par_iter()
         .zip(v)
         .enumerate()
@@ -70,6 +71,18 @@ pub fn images(faces: &[FeFace], x: &[DVec3], v: &[DVec3], support: f64) -> Vec<F
         .map(|(slot, (p, vp))| {
             let mut best: Option<(f64, u32, crate::contact::surface::ClosestPoint)> = None;
             for &f in grid.candidates(*p) {
+                // A face whose bounding sphere lies a support away, or farther than the
+                // nearest face found so far, cannot be the mirror: skipping it leaves the
+                // result unchanged (ties keep the first face in candidate order either way)
+                // and saves most closest-point tests of the particles near the surface.
+                let (centre, radius) = bounds[f as usize];
+                let lower = (*p - centre).length() - radius;
+                if lower > 0.0 {
+                    let bound = best.as_ref().map_or(support * support, |b| b.0);
+                    if lower * lower >= bound.min(support * support) {
+                        continue;
+                    }
+                }
                 let c = closest_on_quad(*p, faces[f as usize].x);
                 let d2 = (*p - c.point).length_squared();
                 if best.as_ref().is_none_or(|b| d2 < b.0) {

@@ -160,5 +160,6 @@ pub fn leapfrog(
     ledger.contact_work_j += 0.5 * (ledger.last_fluid_boundary_j + boundary);
     ledger.last_fluid_external_j = external;
     ledger.last_fluid_boundary_j = boundary;
+    timings.counts.points_integrated += ws.particle_count() as u64;
     timings.add(SimSet::Integrate, started);
 }

@@ -1,13 +1,20 @@
-//! Stage NeighbourGrid for SPH: a uniform cell grid with cells at least one kernel support
-//! (2 h_max) wide, rebuilt every step, so that every neighbour of a point lies in its own or
-//! one of the 26 adjacent cells and the points of a cell are contiguous in memory (the
+//! Stage NeighbourGrid for SPH: a uniform cell grid with cells half a kernel support
+//! (h_max) wide, rebuilt every step; the points of a cell are contiguous in memory (the
 //! particle data are gathered in this cell order every step).
 //!
-//! The grid is sparse: only occupied cells exist. Points are sorted by their cell's key (the
-//! cell coordinates linearized x fastest, over the bounding box), occupied cells are listed
-//! in key order with the range of their points, and an open-addressing hash table finds a
-//! cell from its key. A splash that spreads particles over a region a thousand times the
-//! fluid's volume then costs memory for its particles only, not for the empty space.
+//! Points are sorted by their cell's key (the cell coordinates linearized x fastest, over
+//! the bounding box); occupied cells are listed in key order with the range of their points.
+//! A query visits, row by row (a row: the cells of one y and z), only the cells that the
+//! ball of one support around the point reaches: rows farther than a support are skipped
+//! and each row is trimmed to the ball's chord. With half-support cells that tests about
+//! 2.6 candidates per neighbour, against 6.6 for the 27 cells of one support around the
+//! point's own (the classic search).
+//!
+//! While the key space is at most [`DENSE_CELLS_PER_POINT`] cells per point, a dense array
+//! gives each key's first point, so a row's points are one range found with two loads.
+//! Beyond that (a splash spread over a region a thousand times the fluid's volume) the
+//! grid stays sparse: an open-addressing hash table finds occupied cells from their keys,
+//! and memory is spent on the particles only, not on the empty space.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -17,6 +24,10 @@ use rayon::prelude::*;
 pub struct CellGrid {
     pub origin: DVec3,
     pub cell_m: f64,
+    /// The support the grid was built for, in cells (2, unless a huge extent made the
+    /// cells larger), and that rounded up: the widest offset of a row from a point's cell.
+    reach_cells: f64,
+    window: u64,
     /// Cells along each axis of the bounding box (the key space).
     pub dims: [u64; 3],
     /// Occupied cells in key order: their keys, and the points of cell c are
@@ -27,14 +38,25 @@ pub struct CellGrid {
     pub order: Vec<u32>,
     /// Occupied-cell index of each sorted position.
     pub cell_of_sorted: Vec<u32>,
-    /// Hash table: slot -> cell index + 1 (0: empty); length a power of two.
+    /// Hash table: slot -> cell index + 1 (0: empty); length a power of two. Empty while
+    /// the dense array is in use.
     table: Vec<u32>,
+    /// Dense: key -> first sorted position of that key or a larger one (length: the key
+    /// space plus one). Empty when the key space is too large.
+    dense_start: Vec<u32>,
     /// Scratch: (key, input index) pairs.
     keyed: Vec<(u64, u32)>,
 }
 
 /// Largest number of cells along one axis: keys must fit in 63 bits.
 const MAX_CELLS_PER_AXIS: f64 = 1_048_576.0;
+
+/// Cells per kernel support.
+const CELLS_PER_SUPPORT: f64 = 2.0;
+
+/// The dense cell array is used while the key space has at most this many cells per point
+/// (plus a few thousand): 4 bytes each, so at most 64 bytes per point.
+pub const DENSE_CELLS_PER_POINT: u64 = 16;
 
 #[inline]
 fn hash(key: u64, mask: usize) -> usize {
@@ -58,7 +80,10 @@ impl CellGrid {
         self.cell_start.clear();
         self.cell_start.push(0);
         self.dims = [1, 1, 1];
-        self.cell_m = support.max(1e-300);
+        self.cell_m = support.max(1e-300) / CELLS_PER_SUPPORT;
+        self.reach_cells = CELLS_PER_SUPPORT;
+        self.window = CELLS_PER_SUPPORT as u64;
+        self.dense_start.clear();
         if n == 0 {
             self.table.clear();
             return;
@@ -74,6 +99,8 @@ impl CellGrid {
         }
         self.origin = lo;
         self.cell_m = cell;
+        self.reach_cells = support.max(1e-300) / cell;
+        self.window = self.reach_cells.ceil() as u64;
         self.dims = [
             (extent.x / cell) as u64 + 1,
             (extent.y / cell) as u64 + 1,
@@ -102,6 +129,20 @@ impl CellGrid {
             self.cell_of_sorted.push(self.cell_keys.len() as u32 - 1);
         }
         self.cell_start.push(n as u32);
+        let key_space = self.dims[0] * self.dims[1] * self.dims[2];
+        if key_space <= DENSE_CELLS_PER_POINT * n as u64 + 4096 {
+            self.dense_start.resize(key_space as usize + 1, 0);
+            let mut k = 0;
+            for (key, start) in self.dense_start.iter_mut().enumerate() {
+                while k < n && keyed[k].0 < key as u64 {
+                    k += 1;
+                }
+                *start = k as u32;
+            }
+            self.keyed = keyed;
+            self.table.clear();
+            return;
+        }
         self.keyed = keyed;
         // The hash table, at most half full.
         let size = (2 * self.cell_keys.len()).next_power_of_two().max(16);
@@ -151,40 +192,80 @@ impl CellGrid {
         }
     }
 
+    /// Whether queries use the dense cell array (else the hash table).
+    pub fn is_dense(&self) -> bool {
+        !self.dense_start.is_empty()
+    }
+
     /// Number of occupied cells.
     pub fn cell_count(&self) -> usize {
         self.cell_keys.len()
     }
 
-    /// Calls `f(k)` for every sorted position k in the cells around (and including) the
-    /// occupied cell `cell`.
+    /// Calls `f(k)` for every sorted position k whose cell the ball of one support (the
+    /// `support` of [`Self::rebuild`]) around `p` reaches: every point within a support of
+    /// `p`, and some farther ones (the caller tests the distance).
     #[inline]
-    pub fn for_each_near(&self, cell: usize, mut f: impl FnMut(usize)) {
+    pub fn for_each_within(&self, p: DVec3, mut f: impl FnMut(usize)) {
+        if self.order.is_empty() {
+            return;
+        }
         let [nx, ny, nz] = self.dims;
-        let key = self.cell_keys[cell];
-        let x = key % nx;
-        let y = (key / nx) % ny;
-        let z = key / (nx * ny);
-        let (x0, x1) = (x.saturating_sub(1), (x + 1).min(nx - 1));
-        for cz in z.saturating_sub(1)..=(z + 1).min(nz - 1) {
-            for cy in y.saturating_sub(1)..=(y + 1).min(ny - 1) {
-                let row = nx * (cy + ny * cz);
-                // The occupied cells of x0..=x1 in one row are consecutive in key order:
-                // their points form one range, from the first one found to the last.
-                let mut first = None;
-                let mut last = 0;
-                for cx in x0..=x1 {
-                    if let Some(c) = self.find(row + cx) {
-                        first.get_or_insert(c);
-                        last = c;
-                    }
+        let [_, y, z] = self.cell_coords(p);
+        // The point in cell units; the reach a hair wide, so that rounding in these units
+        // never drops a point that the caller's test in metres keeps.
+        let u = (p - self.origin) / self.cell_m;
+        let reach = self.reach_cells * (1.0 + 1e-9);
+        let w = self.window;
+        // Distance (cell units) from coordinate `c` to the slab of cell `i`.
+        let gap = |c: f64, i: u64| (i as f64 - c).max(c - (i + 1) as f64).max(0.0);
+        for cz in z.saturating_sub(w)..=(z + w).min(nz - 1) {
+            let dz = gap(u.z, cz);
+            if dz >= reach {
+                continue;
+            }
+            for cy in y.saturating_sub(w)..=(y + w).min(ny - 1) {
+                let dy = gap(u.y, cy);
+                let d2 = dy * dy + dz * dz;
+                if d2 >= reach * reach {
+                    continue;
                 }
-                if let Some(first) = first {
-                    let start = self.cell_start[first] as usize;
-                    let end = self.cell_start[last + 1] as usize;
-                    for k in start..end {
-                        f(k);
+                // The ball's chord along this row.
+                let chord = (reach * reach - d2).sqrt();
+                // (Truncation of a non-negative value is its floor, without a libm call on
+                // the baseline x86-64 target.)
+                let x0 = (u.x - chord).max(0.0) as u64;
+                let x1 = ((u.x + chord).max(0.0) as u64).min(nx - 1);
+                if x0 > x1 {
+                    continue;
+                }
+                let row = nx * (cy + ny * cz);
+                let (start, end) = if self.dense_start.is_empty() {
+                    // The occupied cells of x0..=x1 in one row are consecutive in key
+                    // order: their points form one range, from the first found to the last.
+                    let mut first = None;
+                    let mut last = 0;
+                    for cx in x0..=x1 {
+                        if let Some(c) = self.find(row + cx) {
+                            first.get_or_insert(c);
+                            last = c;
+                        }
                     }
+                    match first {
+                        Some(first) => (
+                            self.cell_start[first] as usize,
+                            self.cell_start[last + 1] as usize,
+                        ),
+                        None => continue,
+                    }
+                } else {
+                    (
+                        self.dense_start[(row + x0) as usize] as usize,
+                        self.dense_start[(row + x1 + 1) as usize] as usize,
+                    )
+                };
+                for k in start..end {
+                    f(k);
                 }
             }
         }
@@ -257,7 +338,7 @@ impl NeighbourLists {
                         continue;
                     }
                     let (xa, ha) = (x[k], h[k]);
-                    grid.for_each_near(grid.cell_of_sorted[k] as usize, |m| {
+                    grid.for_each_within(xa, |m| {
                         let s = ha + h[m];
                         if m != k && (x[m] - xa).length_squared() < s * s {
                             chunk.neighbours.push(m as u32);
@@ -322,10 +403,10 @@ mod tests {
             let expected = brute_force_neighbours(&pts, radius);
             let support = 2.0 * h.iter().cloned().fold(0.0, f64::max);
             let grid = CellGrid::build(&pts, support);
-            for (k, &i) in grid.order.iter().enumerate() {
+            for &i in grid.order.iter() {
                 let i = i as usize;
                 let mut found = Vec::new();
-                grid.for_each_near(grid.cell_of_sorted[k] as usize, |m| {
+                grid.for_each_within(pts[i], |m| {
                     let j = grid.order[m] as usize;
                     if j != i && (pts[i] - pts[j]).length() < radius(i, j) {
                         found.push(j as u32);
@@ -364,11 +445,57 @@ mod tests {
         }
     }
 
+    /// The dense path (no outlier: a compact key space), and how tight the search is: on a
+    /// lattice with the jet's 56 neighbours (h = 1.2 dx), the query visits fewer than 3
+    /// candidates per neighbour (the 27 cells of one support visit 6.6).
+    #[test]
+    fn dense_grid_agrees_with_brute_force_and_visits_few_candidates() {
+        let pts: Vec<DVec3> = points(900, 5).into_iter().take(899).collect();
+        let h: Vec<f64> = (0..pts.len())
+            .map(|i| 0.02 + 0.02 * ((i * 31) % 7) as f64 / 7.0)
+            .collect();
+        let expected = brute_force_neighbours(&pts, |i, j| h[i] + h[j]);
+        let support = 2.0 * h.iter().cloned().fold(0.0, f64::max);
+        let grid = CellGrid::build(&pts, support);
+        assert!(grid.is_dense());
+        for (i, p) in pts.iter().enumerate() {
+            let mut found = Vec::new();
+            grid.for_each_within(*p, |m| {
+                let j = grid.order[m] as usize;
+                if j != i && (*p - pts[j]).length() < h[i] + h[j] {
+                    found.push(j as u32);
+                }
+            });
+            found.sort_unstable();
+            assert_eq!(found, expected[i], "point {i}");
+        }
+
+        let (n, dx) = (24, 1.0);
+        let lattice: Vec<DVec3> = (0..n * n * n)
+            .map(|i| DVec3::new((i % n) as f64, ((i / n) % n) as f64, (i / (n * n)) as f64) * dx)
+            .collect();
+        let support = 2.0 * 1.2 * dx;
+        let grid = CellGrid::build(&lattice, support);
+        let (mut candidates, mut neighbours) = (0usize, 0usize);
+        let interior = |p: DVec3| p.min_element() > 3.0 && p.max_element() < (n - 4) as f64;
+        for p in lattice.iter().filter(|p| interior(**p)) {
+            grid.for_each_within(*p, |m| {
+                candidates += 1;
+                let d = (lattice[grid.order[m] as usize] - *p).length();
+                if d > 0.0 && d < support {
+                    neighbours += 1;
+                }
+            });
+        }
+        let per_neighbour = candidates as f64 / neighbours as f64;
+        assert!(per_neighbour < 3.0, "{per_neighbour}");
+    }
+
     #[test]
     fn cells_are_at_least_the_support_and_points_are_grouped() {
         let pts = points(1000, 99);
         let grid = CellGrid::build(&pts, 0.05);
-        assert!(grid.cell_m >= 0.05);
+        assert!(grid.cell_m >= 0.05 / CELLS_PER_SUPPORT);
         for w in grid.cell_of_sorted.windows(2) {
             assert!(w[0] <= w[1]);
         }
