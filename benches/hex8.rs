@@ -196,17 +196,18 @@ fn bench(crit: &mut Criterion) {
                 b.iter(|| plain_step(&mut p, 1e-8))
             });
         }
-        {
+        // The schedule on all cores (2 here) and on one thread: the thread scaling.
+        for (name, threads) in [("ecs_schedule", None), ("ecs_schedule_1_thread", Some(1))] {
             let mut sim = Simulation::with_options(
                 scene(c),
                 SimOptions {
-                    threads: None,
+                    threads,
                     output: OutputTarget::Disabled,
                 },
             )
             .unwrap();
             sim.step().unwrap();
-            group.bench_function(BenchmarkId::new("ecs_schedule", n), |b| {
+            group.bench_function(BenchmarkId::new(name, n), |b| {
                 b.iter(|| sim.step().unwrap())
             });
         }

@@ -1,4 +1,4 @@
-//! SPH step (neighbour grid + kernel sums + integrate) at 1e5 and 1e6 particles, 1 and 2
+//! SPH step (neighbour grid + kernel sums + integrate) at 1e4, 1e5 and 1e6 particles, 1 and 2
 //! threads, in pair interactions per second (criterion's "elements/s": for every particle the
 //! neighbours within the kernel support, summed, once per step, as DualSPHysics counts them).
 //!
@@ -78,7 +78,7 @@ fn bench(crit: &mut Criterion) {
         .sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(8));
-    for (n, cells) in [(100_000usize, 46usize), (1_000_000, 100)] {
+    for (n, cells) in [(10_000usize, 22usize), (100_000, 46), (1_000_000, 100)] {
         for threads in [1usize, 2] {
             let mut sim = simulation(cells, threads);
             let pairs = sim

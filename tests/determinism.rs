@@ -154,3 +154,63 @@ fn sph_one_and_two_threads_give_identical_bits() {
         "SPH results differ between 1 and 2 threads"
     );
 }
+
+/// Node and particle bits, the total energy's bits and the plate-particle contact count
+/// after the coupled AWJ case: jet, particle and plate, with the particle started close to
+/// the plate so that the steps cover the FE images of the water, the contact search on its
+/// face grid, the dense SPH cell grid and the parallel equation of state and summaries.
+fn awj_state(threads: usize) -> (Vec<u64>, u64, u64) {
+    use kerf::scene::SceneFile;
+    let path = scene_path("awj/default.ron");
+    let base = SceneFile::load(&path).unwrap();
+    let (case, _) = base.awj.clone().unwrap();
+    let mut case = case.at_element_size(80e-6);
+    case.vertical_distance = 0.05e-3;
+    case.time.max_steps = Some(100);
+    let scene = SceneFile::from_awj_case(&path, base.source.clone(), case).unwrap();
+    let mut sim = unrecorded(scene, threads);
+    let results = sim.run(|_| {}).unwrap();
+    assert_eq!(results.status, "stopped", "{}", results.reason);
+    // Contacts of the particle on the plate (the pairs with the water count its images).
+    let contacts = sim
+        .world()
+        .resource::<kerf::systems::contact::BodyContact>()
+        .pairs
+        .iter()
+        .filter(|p| p.names == ("workpiece".into(), "abrasive".into()))
+        .map(|p| p.peak_normal_force_n.to_bits())
+        .sum();
+    let bits =
+        |x: &Position, v: &Velocity| [x.0.x, x.0.y, x.0.z, v.0.x, v.0.y, v.0.z].map(f64::to_bits);
+    let world = sim.world_mut();
+    let mut nodes: Vec<(u32, [u64; 6])> = world
+        .query::<(&NodeSlot, &Position, &Velocity)>()
+        .iter(world)
+        .map(|(s, x, v)| (s.0, bits(x, v)))
+        .collect();
+    let mut particles: Vec<(u32, [u64; 6])> = world
+        .query::<(&ParticleSlot, &Position, &Velocity)>()
+        .iter(world)
+        .map(|(s, x, v)| (s.0, bits(x, v)))
+        .collect();
+    nodes.sort_unstable();
+    particles.sort_unstable();
+    let flat = nodes
+        .into_iter()
+        .chain(particles)
+        .flat_map(|(_, a)| a)
+        .collect();
+    (flat, results.total_energy_j.to_bits(), contacts)
+}
+
+#[test]
+fn coupled_awj_case_gives_identical_bits_on_one_and_two_threads() {
+    let (a, ea, ca) = awj_state(1);
+    let (b, eb, cb) = awj_state(2);
+    // The particle has pressed on the plate (its peak contact force, bit for bit).
+    assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
+    assert!(
+        a == b && ea == eb,
+        "the coupled AWJ case differs between 1 and 2 threads"
+    );
+}

@@ -110,6 +110,30 @@ pub struct BodyContact {
     pub reference_dt_s: Option<f64>,
     /// Contact faces and surface nodes, rebuilt when the exterior faces change (erosion).
     surface: Option<CachedSurface>,
+    /// Node state by slot, gathered every step into kept buffers (allocating 30 MB a step
+    /// for the reference AWJ case cost its page faults every step).
+    scratch: NodeScratch,
+}
+
+/// Per-step node arrays by slot, shared by the fluid-surface and contact systems.
+#[derive(Clone, Debug, Default)]
+struct NodeScratch {
+    x: Vec<DVec3>,
+    v: Vec<DVec3>,
+    m: Vec<f64>,
+    held: Vec<[bool; 3]>,
+    force: Vec<DVec3>,
+}
+
+impl NodeScratch {
+    /// Sizes the arrays for `n` nodes (contents left to the caller to overwrite).
+    fn resize(&mut self, n: usize) {
+        self.x.resize(n, DVec3::ZERO);
+        self.v.resize(n, DVec3::ZERO);
+        self.m.resize(n, 0.0);
+        self.held.resize(n, [false; 3]);
+        self.force.resize(n, DVec3::ZERO);
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -319,9 +343,9 @@ pub fn fluid_surface(
     bodies: Query<&Body>,
 ) {
     let started = Instant::now();
-    let n = ws.node_count();
-    let (mut x, mut v) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n]);
-    let mut held = vec![[false; 3]; n];
+    let mut scratch = std::mem::take(&mut contact.scratch);
+    scratch.resize(ws.node_count());
+    let NodeScratch { x, v, held, .. } = &mut scratch;
     for (slot, pos, vel, constraint) in nodes.iter() {
         let s = slot.0 as usize;
         x[s] = pos.0;
@@ -329,7 +353,7 @@ pub fn fluid_surface(
         held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
     }
     let solid_body = solid_body_ids(&ws, &bodies);
-    let surface = refresh_surface(&mut contact, &exterior, &x, &held, &solid_body);
+    let surface = refresh_surface(&mut contact, &exterior, x, held, &solid_body);
     sph.fe_faces.clear();
     sph.fe_faces
         .extend(surface.faces.iter().map(|f| crate::sph::fe_mirror::FeFace {
@@ -338,6 +362,7 @@ pub fn fluid_surface(
             x: f.nodes.map(|i| x[i as usize]),
             v: f.nodes.map(|i| v[i as usize]),
         }));
+    contact.scratch = scratch;
     timings.add(SimSet::NeighbourGrid, started);
 }
 
@@ -473,23 +498,39 @@ pub fn body_contact(
 
     // Node state by slot.
     let n = ws.node_count();
-    let (mut x, mut v, mut m) = (vec![DVec3::ZERO; n], vec![DVec3::ZERO; n], vec![0.0; n]);
-    let mut held = vec![[false; 3]; n];
+    let mut scratch = std::mem::take(&mut contact.scratch);
+    scratch.resize(n);
     for (slot, pos, vel, mass, constraint, _) in nodes.iter() {
         let s = slot.0 as usize;
-        x[s] = pos.0;
-        v[s] = vel.0;
-        m[s] = mass.0;
-        held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+        scratch.x[s] = pos.0;
+        scratch.v[s] = vel.0;
+        scratch.m[s] = mass.0;
+        scratch.held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
     }
-    refresh_surface(&mut contact, &exterior, &x, &held, &solid_body);
+    refresh_surface(
+        &mut contact,
+        &exterior,
+        &scratch.x,
+        &scratch.held,
+        &solid_body,
+    );
     let surface = contact.surface.take().unwrap_or_default();
     let (faces, surface_nodes) = (&surface.faces, &surface.nodes);
     if faces.is_empty() {
         contact.surface = Some(surface);
+        contact.scratch = scratch;
         timings.add(SimSet::Contact, started);
         return;
     }
+    let NodeScratch {
+        x,
+        v,
+        m,
+        force: node_force,
+        ..
+    } = &mut scratch;
+    let (x, v, m) = (&*x, &*v, &*m);
+    node_force.fill(DVec3::ZERO);
     let face_size: Vec<f64> = faces
         .iter()
         .map(|f| {
@@ -528,8 +569,8 @@ pub fn body_contact(
         0.5
     };
     let reach = 2.0 * max_speed * dt.max(dt_prev);
-    let grid = FaceGrid::build(faces, &x, |f| node_depth(f).max(particle_depth) + reach);
-    let bounds = super::surface::bounding_spheres(faces, &x);
+    let grid = FaceGrid::build(faces, x, |f| node_depth(f).max(particle_depth) + reach);
+    let bounds = super::surface::bounding_spheres(faces, x);
 
     let node_found: Vec<Found> = surface_nodes
         .par_iter()
@@ -545,7 +586,7 @@ pub fn body_contact(
                 grid.candidates(p),
                 faces,
                 &bounds,
-                &x,
+                x,
                 node_depth,
             )
         })
@@ -563,14 +604,13 @@ pub fn body_contact(
                 grid.candidates(p),
                 faces,
                 &bounds,
-                &x,
+                x,
                 |_| spacing,
             )
         })
         .collect();
 
     // Forces, applied in slave order (deterministic for any thread count).
-    let mut node_force = vec![DVec3::ZERO; n];
     let mut particle_acc: Vec<DVec3> = vec![DVec3::ZERO; particle_data.len()];
     let mut pass_through_events = Vec::new();
     let slaves = surface_nodes
@@ -718,6 +758,7 @@ pub fn body_contact(
     }
     timings.counts.contact_points += (surface_nodes.len() + particle_data.len()) as u64;
     contact.surface = Some(surface);
+    contact.scratch = scratch;
     timings.counts.contacts += contact.pairs.iter().map(|p| p.contacts as u64).sum::<u64>();
     timings.add(SimSet::Contact, started);
 }

@@ -64,11 +64,13 @@ pub fn images(faces: &[FeFace], x: &[DVec3], v: &[DVec3], support: f64) -> Vec<F
         .collect();
     let grid = FaceGrid::build(&quads, &corners, |_| support);
     let bounds = bounding_spheres(&quads, &corners);
+    // Only the images are collected (rayon keeps the slot order), not an Option for every
+    // particle (about 180 bytes each, allocated and faulted in every step).
     x.par_iter()
         .zip(v)
         .enumerate()
         .with_min_len(256)
-        .map(|(slot, (p, vp))| {
+        .filter_map(|(slot, (p, vp))| {
             let mut best: Option<(f64, u32, crate::contact::surface::ClosestPoint)> = None;
             for &f in grid.candidates(*p) {
                 // A face whose bounding sphere lies a support away, or farther than the
@@ -107,8 +109,5 @@ pub fn images(faces: &[FeFace], x: &[DVec3], v: &[DVec3], support: f64) -> Vec<F
                 reaction_map: glam::DMat3::IDENTITY,
             })
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .flatten()
         .collect()
 }

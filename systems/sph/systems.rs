@@ -6,12 +6,13 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::kernel_sums::{density_pass, force_pass};
 use super::workspace::{DensityMethod, SphWorkspace};
 use crate::SimSet;
 use crate::components::*;
-use crate::parallel::argmin;
+use crate::parallel::{argmin, chunked_reduce, chunked_sum};
 use crate::resources::*;
 
 type GatherQuery<'w, 's> = Query<
@@ -119,64 +120,31 @@ pub fn kernel_sums(
     // Density and pressure of the real particles.
     let dt_prev = clock.dt_prev_s;
     let mut bad: Option<usize> = None;
-    let cavitation: Vec<f64> = ws
-        .fluids
-        .iter()
-        .map(|f| f.material.cavitation_density())
-        .collect();
-    for slot in 0..n {
+    // In parallel by slot into kept buffers (gather form), then stored by sorted position.
+    let mut cavitation = std::mem::take(&mut ws.cavitation_density);
+    cavitation.clear();
+    cavitation.extend(ws.fluids.iter().map(|f| f.material.cavitation_density()));
+    let mut eos = std::mem::take(&mut ws.eos_scratch);
+    eos.resize(n, [0.0; 4]);
+    let ws_ref = &*ws;
+    eos.par_iter_mut()
+        .enumerate()
+        .with_min_len(1024)
+        .for_each(|(slot, e)| *e = equation_of_state(ws_ref, slot, dt_prev, &cavitation));
+    ws.cavitation_density = cavitation;
+    for (slot, &[rho, p, c, alpha]) in eos.iter().enumerate() {
         let k = ws.rank[slot] as usize;
-        let out = ws.density_out[k];
-        // The SPH continuity rate is a sum over neighbours, not proportional to rho_a: the
-        // update is linear (its density change is exactly what the pressure work of the
-        // force pass assumes). Only where that would halve the density in one step (a
-        // particle flying off into a spray) does it switch to d(ln rho)/dt = rho_dot/rho,
-        // which keeps the density positive.
-        //
-        // Below the tension cut-off's density the pressure no longer changes, and the
-        // continuity density is held there (the liquid cavitates: the particles part, their
-        // volumes m/rho do not grow). Left free, a particle in an opening gap (water under a
-        // rising particle) fell from 1000 to 1 kg/m^3 in a few steps and its p/rho^2 forces
-        // flung the solid's nodes at 1e5 m/s. (Summation densities cannot run away: each
-        // keeps its own kernel term.)
-        let fluid = ws.particle_fluid[slot] as usize;
-        let rho = match ws.params.density {
-            DensityMethod::Continuity => {
-                let rho_old = ws.sorted.rho[k];
-                let linear = rho_old + dt_prev * out.rate;
-                let rho = if linear > 0.5 * rho_old {
-                    linear
-                } else {
-                    rho_old * (dt_prev * out.rate / rho_old).exp()
-                };
-                rho.max(cavitation[fluid])
-            }
-            DensityMethod::Summation => out.sum,
-        };
-        let material = &ws.fluids[fluid].material;
-        let p = material.pressure(rho);
         if !(rho > 0.0 && p.is_finite()) && bad.is_none() {
             bad = Some(slot);
         }
         let s = &mut ws.sorted;
         s.rho[k] = rho;
         s.p[k] = p;
-        s.c[k] = material.sound_speed(rho);
+        s.c[k] = c;
         s.p_over_rho2[k] = p / (rho * rho);
-
-        if let Some(alpha_min) = ws.params.alpha_min {
-            s.alpha[k] = super::kernel_sums::viscosity_switch(
-                s.alpha[k],
-                out.rate / rho,
-                alpha_min,
-                ws.params.alpha,
-                ws.params.alpha_decay,
-                s.h[k],
-                s.c[k],
-                dt_prev,
-            );
-        }
+        s.alpha[k] = alpha;
     }
+    ws.eos_scratch = eos;
     if let Some(slot) = bad {
         let k = ws.rank[slot] as usize;
         let f = ws.fluid_of_slot(slot);
@@ -219,17 +187,22 @@ pub fn kernel_sums(
     ws.dissipative_acc.resize(n, DVec3::ZERO);
     ws.heat_rate.resize(n, 0.0);
     ws.xsph.resize(n, DVec3::ZERO);
-    let mut boundary_power = 0.0;
-    for slot in 0..n {
-        let k = ws.rank[slot] as usize;
-        let o = &ws.force_out[k];
-        ws.internal_acc[slot] = o.acc;
-        ws.dissipative_acc[slot] = o.dissipative_acc;
-        ws.heat_rate[slot] = o.heat_rate;
-        ws.xsph[slot] = o.xsph;
-        boundary_power += o.boundary_power_w;
-    }
-    ws.boundary_power_w = boundary_power;
+    let (rank, force_out) = (&ws.rank, &ws.force_out);
+    ws.internal_acc
+        .par_iter_mut()
+        .zip(ws.dissipative_acc.par_iter_mut())
+        .zip(ws.heat_rate.par_iter_mut())
+        .zip(ws.xsph.par_iter_mut())
+        .enumerate()
+        .with_min_len(1024)
+        .for_each(|(slot, (((acc, dissipative), heat), xsph))| {
+            let o = &force_out[rank[slot] as usize];
+            *acc = o.acc;
+            *dissipative = o.dissipative_acc;
+            *heat = o.heat_rate;
+            *xsph = o.xsph;
+        });
+    ws.boundary_power_w = chunked_sum(0..n, |slot| force_out[rank[slot] as usize].boundary_power_w);
     for (slot, mut rho, mut p, mut rate, mut acc, mut alpha) in particles.iter_mut() {
         let s = slot.0 as usize;
         let k = ws.rank[s] as usize;
@@ -298,26 +271,33 @@ pub fn kernel_sums(
             ..Default::default()
         };
         let rho0 = f.material.density_kg_m3;
-        let mut clumped = 0usize;
-        let mut neighbours = 0u64;
-        for slot in range.clone() {
+        // In parallel, combined in fixed chunks (the same sums for any thread count).
+        let one = |slot: usize| {
             let k = ws.rank[slot] as usize;
             let (rho, p, m) = (ws.sorted.rho[k], ws.sorted.p[k], ws.sorted.m[k]);
-            s.max_density_error = s.max_density_error.max((rho / rho0 - 1.0).abs());
-            s.max_pressure_pa = s.max_pressure_pa.max(p);
-            s.min_pressure_pa = s.min_pressure_pa.min(p);
             let c = ws.lists.of(k).len() as u32;
-            s.neighbours_min = s.neighbours_min.min(c);
-            s.neighbours_max = s.neighbours_max.max(c);
-            neighbours += c as u64;
             // The local spacing: the initial one, shrunk where the fluid is compressed (an
             // expanding spray is not a clump).
             let spacing = f.spacing_m * (rho0 / rho.max(rho0)).cbrt();
-            if ws.density_out[k].nearest_m < ratio * spacing {
-                clumped += 1;
+            FluidSums {
+                max_density_error: (rho / rho0 - 1.0).abs(),
+                max_pressure_pa: p,
+                min_pressure_pa: p,
+                neighbours_min: c,
+                neighbours_max: c,
+                neighbours: c as u64,
+                clumped: (ws.density_out[k].nearest_m < ratio * spacing) as usize,
+                compression_energy_j: m * f.material.compression_energy(rho),
             }
-            s.compression_energy_j += m * f.material.compression_energy(rho);
-        }
+        };
+        let sums = chunked_reduce(range.clone(), FluidSums::EMPTY, one, FluidSums::combine);
+        s.max_density_error = sums.max_density_error;
+        s.max_pressure_pa = sums.max_pressure_pa;
+        s.min_pressure_pa = sums.min_pressure_pa;
+        s.neighbours_min = sums.neighbours_min;
+        s.neighbours_max = sums.neighbours_max;
+        s.compression_energy_j = sums.compression_energy_j;
+        let (neighbours, clumped) = (sums.neighbours, sums.clumped);
         s.neighbours_mean = neighbours as f64 / count;
         s.clumped_fraction = clumped as f64 / count;
         if range.is_empty() {
@@ -352,4 +332,95 @@ pub fn kernel_sums(
         }
     }
     timings.add(SimSet::KernelSums, started);
+}
+
+/// Density (continuity update or summation), pressure, sound speed and viscosity switch of
+/// the particle in `slot` after this step's density pass; `cavitation[fluid]` is the
+/// density floor of each fluid.
+fn equation_of_state(ws: &SphWorkspace, slot: usize, dt_prev: f64, cavitation: &[f64]) -> [f64; 4] {
+    let k = ws.rank[slot] as usize;
+    let out = &ws.density_out[k];
+    // The SPH continuity rate is a sum over neighbours, not proportional to rho_a: the
+    // update is linear (its density change is exactly what the pressure work of the
+    // force pass assumes). Only where that would halve the density in one step (a
+    // particle flying off into a spray) does it switch to d(ln rho)/dt = rho_dot/rho,
+    // which keeps the density positive.
+    //
+    // Below the tension cut-off's density the pressure no longer changes, and the
+    // continuity density is held there (the liquid cavitates: the particles part, their
+    // volumes m/rho do not grow). Left free, a particle in an opening gap (water under a
+    // rising particle) fell from 1000 to 1 kg/m^3 in a few steps and its p/rho^2 forces
+    // flung the solid's nodes at 1e5 m/s. (Summation densities cannot run away: each
+    // keeps its own kernel term.)
+    let fluid = ws.particle_fluid[slot] as usize;
+    let rho = match ws.params.density {
+        DensityMethod::Continuity => {
+            let rho_old = ws.sorted.rho[k];
+            let linear = rho_old + dt_prev * out.rate;
+            let rho = if linear > 0.5 * rho_old {
+                linear
+            } else {
+                rho_old * (dt_prev * out.rate / rho_old).exp()
+            };
+            rho.max(cavitation[fluid])
+        }
+        DensityMethod::Summation => out.sum,
+    };
+    let material = &ws.fluids[fluid].material;
+    let p = material.pressure(rho);
+    let c = material.sound_speed(rho);
+    let s = &ws.sorted;
+    let alpha = match ws.params.alpha_min {
+        Some(alpha_min) => super::kernel_sums::viscosity_switch(
+            s.alpha[k],
+            out.rate / rho,
+            alpha_min,
+            ws.params.alpha,
+            ws.params.alpha_decay,
+            s.h[k],
+            c,
+            dt_prev,
+        ),
+        None => s.alpha[k],
+    };
+    [rho, p, c, alpha]
+}
+
+/// One fluid's summary sums over its particles (see [`FluidSummary`]).
+#[derive(Clone, Copy, Debug)]
+struct FluidSums {
+    max_density_error: f64,
+    max_pressure_pa: f64,
+    min_pressure_pa: f64,
+    neighbours_min: u32,
+    neighbours_max: u32,
+    neighbours: u64,
+    clumped: usize,
+    compression_energy_j: f64,
+}
+
+impl FluidSums {
+    const EMPTY: FluidSums = FluidSums {
+        max_density_error: 0.0,
+        max_pressure_pa: f64::NEG_INFINITY,
+        min_pressure_pa: f64::INFINITY,
+        neighbours_min: u32::MAX,
+        neighbours_max: 0,
+        neighbours: 0,
+        clumped: 0,
+        compression_energy_j: 0.0,
+    };
+
+    fn combine(a: FluidSums, b: FluidSums) -> FluidSums {
+        FluidSums {
+            max_density_error: a.max_density_error.max(b.max_density_error),
+            max_pressure_pa: a.max_pressure_pa.max(b.max_pressure_pa),
+            min_pressure_pa: a.min_pressure_pa.min(b.min_pressure_pa),
+            neighbours_min: a.neighbours_min.min(b.neighbours_min),
+            neighbours_max: a.neighbours_max.max(b.neighbours_max),
+            neighbours: a.neighbours + b.neighbours,
+            clumped: a.clumped + b.clumped,
+            compression_energy_j: a.compression_energy_j + b.compression_energy_j,
+        }
+    }
 }

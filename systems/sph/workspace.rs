@@ -161,6 +161,11 @@ pub struct SphWorkspace {
     pub lists: NeighbourLists,
     pub sorted: ParticleArrays,
     pub density_out: Vec<DensityOut>,
+    /// Per-step scratch of the kernel-sums stage, kept to avoid allocating every step: each
+    /// slot's density, pressure, sound speed and viscosity switch, and each fluid's
+    /// cavitation density.
+    pub eos_scratch: Vec<[f64; 4]>,
+    pub cavitation_density: Vec<f64>,
     pub force_out: Vec<ForceOut>,
     pub chunk_forces: Vec<ChunkForces>,
 
