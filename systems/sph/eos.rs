@@ -158,15 +158,20 @@ impl FluidMaterial {
     /// Compression energy per unit mass at density `rho` (J/kg), consistent with the
     /// cut-off pressure: `e(rho) = integral of p/rho^2` from rho0.
     pub fn compression_energy(&self, rho: f64) -> f64 {
+        self.compression_energy_with_cut(rho, self.cavitation_density())
+    }
+
+    /// [`Self::compression_energy`] with the cut-off's density `rho_cut` (its
+    /// [`Self::cavitation_density`]) given: for loops over many particles, where finding it
+    /// anew (Newton on a Mie-Gruneisen curve with a slope) for each would repeat the work.
+    pub fn compression_energy_with_cut(&self, rho: f64, rho_cut: f64) -> f64 {
         let rho0 = self.density_kg_m3;
         if let Some(min) = self.min_pressure_pa
             && min <= 0.0
+            && rho < rho_cut
         {
-            let rho_cut = self.eos.density_at(rho0, min);
-            if rho < rho_cut {
-                return compression_energy(&self.eos, rho0, rho_cut)
-                    + min * (1.0 / rho_cut - 1.0 / rho);
-            }
+            return compression_energy(&self.eos, rho0, rho_cut)
+                + min * (1.0 / rho_cut - 1.0 / rho);
         }
         compression_energy(&self.eos, rho0, rho)
     }

@@ -271,6 +271,7 @@ pub fn kernel_sums(
             ..Default::default()
         };
         let rho0 = f.material.density_kg_m3;
+        let rho_cut = ws.cavitation_density[i];
         // In parallel, combined in fixed chunks (the same sums for any thread count).
         let one = |slot: usize| {
             let k = ws.rank[slot] as usize;
@@ -287,7 +288,7 @@ pub fn kernel_sums(
                 neighbours_max: c,
                 neighbours: c as u64,
                 clumped: (ws.density_out[k].nearest_m < ratio * spacing) as usize,
-                compression_energy_j: m * f.material.compression_energy(rho),
+                compression_energy_j: m * f.material.compression_energy_with_cut(rho, rho_cut),
             }
         };
         let sums = chunked_reduce(range.clone(), FluidSums::EMPTY, one, FluidSums::combine);
