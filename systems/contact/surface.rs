@@ -180,33 +180,33 @@ impl FaceGrid {
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
             |(lo, hi), b| (lo.min(b.0), hi.max(b.1)),
         );
-        let cells_of = |b: &(DVec3, DVec3), cell_m: f64| -> i64 {
-            (0..3)
-                .map(|a| floor_i64(b.1[a] / cell_m) - floor_i64(b.0[a] / cell_m) + 1)
-                .product()
-        };
-        let (origin, dims) = loop {
+        // Each box's cell range at the chosen size, found once: the sizing test counts the
+        // (cell, face) entries from the same ranges the binning then walks.
+        let (origin, dims, ranges) = loop {
             let origin = [0, 1, 2].map(|a| floor_i64(lo[a] / cell_m));
             let dims = [0, 1, 2].map(|a| floor_i64(hi[a] / cell_m) - origin[a] + 1);
-            let entries: i64 = boxes.iter().map(|b| cells_of(b, cell_m)).sum();
+            let ranges: Vec<([i64; 3], [i64; 3])> = boxes
+                .iter()
+                .map(|(lo, hi)| {
+                    (
+                        [0, 1, 2].map(|a| floor_i64(lo[a] / cell_m)),
+                        [0, 1, 2].map(|a| floor_i64(hi[a] / cell_m)),
+                    )
+                })
+                .collect();
+            let entries: i64 = ranges
+                .iter()
+                .map(|(a, b)| (0..3).map(|i| b[i] - a[i] + 1).product::<i64>())
+                .sum();
             let cells = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
             if cells <= CELLS_PER_ENTRY * entries + 4096 {
-                break (origin, dims);
+                break (origin, dims, ranges);
             }
             cell_m *= 2.0;
         };
         let index = move |i: i64, j: i64, k: i64| {
             ((i - origin[0]) + dims[0] * ((j - origin[1]) + dims[1] * (k - origin[2]))) as usize
         };
-        let ranges: Vec<([i64; 3], [i64; 3])> = boxes
-            .iter()
-            .map(|(lo, hi)| {
-                (
-                    [0, 1, 2].map(|a| floor_i64(lo[a] / cell_m)),
-                    [0, 1, 2].map(|a| floor_i64(hi[a] / cell_m)),
-                )
-            })
-            .collect();
         let cells_in = |&(a, b): &([i64; 3], [i64; 3])| {
             (a[2]..=b[2]).flat_map(move |k| {
                 (a[1]..=b[1]).flat_map(move |j| (a[0]..=b[0]).map(move |i| index(i, j, k)))
