@@ -301,6 +301,10 @@ impl Simulation {
         for (slot, state) in elements.iter(&self.world) {
             let e = slot.0 as usize;
             let body = &ws.bodies[ws.element_body[e] as usize];
+            if body.rigid.is_some() {
+                // A rigid body's elements are never updated: no limit.
+                continue;
+            }
             let xe = ws.connectivity[e].map(|n| x[n as usize]);
             let g = kerf_systems::solid::hex8::geometry(&xe);
             let input = kerf_systems::materials::MaterialInput {
@@ -649,6 +653,11 @@ impl Simulation {
             std::mem::take(&mut self.world.resource_mut::<EventLog>().events);
         let mut results = self.results(status, &reason, failure.as_ref());
         results.impact = crate::measure::impact_result(&mut self.world);
+        self.world
+            .get_resource::<crate::record::whole_model::ModelSymmetry>()
+            .cloned()
+            .unwrap_or_default()
+            .results(&mut results);
         let mut rec = self.world.resource_mut::<Recorder>();
         for e in &events {
             rec.write_json(
@@ -693,6 +702,7 @@ impl Simulation {
         let walls = self.world.get_resource::<Walls>();
         ResultsRecord {
             scene: self.scene.scene.name.clone(),
+            model: String::new(),
             status: status.into(),
             reason: reason.into(),
             steps: clock.step,
@@ -808,6 +818,14 @@ fn impact_tracker(
             target.push(p.0);
         }
     }
+    // A part model's target outline is the whole model's.
+    let planes: Vec<(usize, f64)> = scene
+        .symmetry
+        .iter()
+        .map(|p| (p.axis.index(), p.at))
+        .collect();
+    let mut initial = target.clone();
+    crate::measure::crater::mirror_images(&mut target, &mut initial, &mut Vec::new(), &planes);
     let velocity = scene
         .bodies
         .iter()

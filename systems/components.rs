@@ -38,6 +38,9 @@ pub struct BodySummary {
     /// hourglass control off, when the hourglass forces and their work are zero).
     pub hourglass_mode_energy_j: f64,
     pub momentum: DVec3,
+    /// A rigid body's angular momentum about its centre of mass (kg m^2/s); zero for
+    /// deformable bodies and fluids.
+    pub angular_momentum: DVec3,
     pub max_speed_m_s: f64,
     /// The node (or particle) moving fastest (where an instability shows first).
     pub fastest_node: Option<Entity>,

@@ -178,6 +178,7 @@ pub fn central_difference(
         if let Ok(mut summary) = bodies.get_mut(body.entity) {
             summary.kinetic_energy_j = 0.5 * (s.kinetic_before_j + s.kinetic_after_j);
             summary.momentum = s.momentum;
+            summary.angular_momentum = s.angular_momentum;
             summary.max_speed_m_s = s.max_speed_m_s;
             summary.fastest_node = s.fastest.map(|i| ws.node_entity[i as usize]);
         }

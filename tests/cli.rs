@@ -89,3 +89,52 @@ fn exit_codes_say_what_went_wrong() {
     assert_eq!(code, Some(2));
     assert!(err.contains("no/such/run.mcap"));
 }
+
+/// `kerf fidelity`: two model choices of the particle alone at 80 um, the table and the
+/// chart, the reduced row compared with the whole elastic one, `kerf check` naming the
+/// choice, and a second call that reruns nothing.
+#[test]
+fn fidelity_charts_model_choices_and_resumes() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("kerf-fidelity");
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.to_str().unwrap();
+    let args = [
+        "fidelity",
+        "scenes/awj/default_no_jet.ron",
+        "--sizes",
+        "80",
+        "--models",
+        "elastic-full,rigid-quarter",
+        "--out",
+        d,
+    ];
+    let (code, out, err) = kerf(&args);
+    assert_eq!(code, Some(0), "{out}\n{err}");
+    let csv = std::fs::read_to_string(dir.join("fidelity.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    assert!(rows[0].contains("impact_velocity_vs_full_pct"), "{csv}");
+    let quarter = rows
+        .iter()
+        .find(|r| r.starts_with("rigid-quarter_80um"))
+        .unwrap();
+    // No water: the same impact velocity as the whole elastic model, to the digits shown.
+    let cells: Vec<&str> = quarter.split(',').collect();
+    let dv: f64 = cells[9].parse().unwrap();
+    assert!(dv.abs() < 1e-3, "{quarter}");
+    assert!(std::fs::metadata(dir.join("fidelity.png")).unwrap().len() > 10_000);
+    let (code, out, _) = kerf(&args);
+    assert_eq!(code, Some(0));
+    assert_eq!(out.matches("finished before").count(), 2, "{out}");
+    let (code, _, err) = kerf(&[
+        "fidelity",
+        "scenes/awj/default_no_jet.ron",
+        "--models",
+        "rigid-eighth",
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("rigid-eighth"), "{err}");
+    let (code, out, _) = kerf(&["check", "scenes/awj/default.ron"]);
+    assert_eq!(code, Some(0));
+    assert!(out.contains("model: "), "{out}");
+}

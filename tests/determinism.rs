@@ -159,7 +159,7 @@ fn sph_one_and_two_threads_give_identical_bits() {
 /// after the coupled AWJ case: jet, particle and plate, with the particle started close to
 /// the plate so that the steps cover the FE images of the water, the contact search on its
 /// face grid, the dense SPH cell grid and the parallel equation of state and summaries.
-fn awj_state(threads: usize) -> (Vec<u64>, u64, u64) {
+fn awj_state(threads: usize, edit: fn(&mut kerf::scene::awj::AwjCase)) -> (Vec<u64>, u64, u64) {
     use kerf::scene::SceneFile;
     let path = scene_path("awj/default.ron");
     let base = SceneFile::load(&path).unwrap();
@@ -167,6 +167,7 @@ fn awj_state(threads: usize) -> (Vec<u64>, u64, u64) {
     let mut case = case.at_element_size(80e-6);
     case.vertical_distance = 0.05e-3;
     case.time.max_steps = Some(100);
+    edit(&mut case);
     let scene = SceneFile::from_awj_case(&path, base.source.clone(), case).unwrap();
     let mut sim = unrecorded(scene, threads);
     let results = sim.run(|_| {}).unwrap();
@@ -205,12 +206,32 @@ fn awj_state(threads: usize) -> (Vec<u64>, u64, u64) {
 
 #[test]
 fn coupled_awj_case_gives_identical_bits_on_one_and_two_threads() {
-    let (a, ea, ca) = awj_state(1);
-    let (b, eb, cb) = awj_state(2);
+    let whole =
+        |c: &mut kerf::scene::awj::AwjCase| c.symmetry = kerf::scene::awj::AwjSymmetry::None;
+    let (a, ea, ca) = awj_state(1, whole);
+    let (b, eb, cb) = awj_state(2, whole);
     // The particle has pressed on the plate (its peak contact force, bit for bit).
     assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
     assert!(
         a == b && ea == eb,
         "the coupled AWJ case differs between 1 and 2 threads"
+    );
+}
+
+/// The same with the rigid particle and one symmetry plane (the half model: the particle
+/// may turn about the plane's normal), which adds the rigid body's force and torque sums,
+/// the cut meshes and the fluid's mirror at the plane.
+#[test]
+fn rigid_particle_half_model_gives_identical_bits_on_one_and_two_threads() {
+    let rigid_half = |c: &mut kerf::scene::awj::AwjCase| {
+        c.abrasive.rigid = true;
+        c.symmetry = kerf::scene::awj::AwjSymmetry::Half;
+    };
+    let (a, ea, ca) = awj_state(1, rigid_half);
+    let (b, eb, cb) = awj_state(2, rigid_half);
+    assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
+    assert!(
+        a == b && ea == eb,
+        "the rigid half model differs between 1 and 2 threads"
     );
 }

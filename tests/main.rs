@@ -11,5 +11,6 @@ mod fluids;
 mod materials;
 mod plugins;
 mod recording;
+mod rigid;
 mod scenes;
 mod solids;

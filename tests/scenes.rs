@@ -40,7 +40,8 @@ fn every_shipped_scene_loads_and_spawns() {
         )
         .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
         assert!(!sim.body_reports().is_empty());
-        // A step limit: the elements' stable step, or (fluid-only scenes) the SPH one.
+        // A step limit: the elements' stable step, (fluid-only scenes) the SPH one, or (rigid
+        // bodies only) the fixed step the scene must give.
         let fluid_dt = sim
             .body_reports()
             .iter()
@@ -48,7 +49,11 @@ fn every_shipped_scene_loads_and_spawns() {
             .map(|f| f.initial_dt_s)
             .fold(f64::INFINITY, f64::min);
         assert!(
-            sim.initial_stable_time_step().is_some() || (fluid_dt > 0.0 && fluid_dt.is_finite())
+            sim.initial_stable_time_step().is_some()
+                || (fluid_dt > 0.0 && fluid_dt.is_finite())
+                || sim.scene().scene.time.fixed_dt.is_some(),
+            "{}",
+            f.display()
         );
     }
 }

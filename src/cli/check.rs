@@ -30,7 +30,18 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
     if let Some((case, d)) = &sim.scene().awj {
         print_awj(case, d);
     }
-    println!("bodies:");
+    let whole = crate::record::whole_model::ModelSymmetry {
+        planes: sim.scene().scene.symmetry.clone(),
+    };
+    if whole.is_whole() {
+        println!("bodies:");
+    } else {
+        println!(
+            "bodies (the part computed: {}; runs report {} times its masses, energies and counts):",
+            whole.describe().split(';').next().unwrap_or_default(),
+            whole.factor()
+        );
+    }
     for b in sim.body_reports() {
         if let Some(f) = &b.fluid {
             println!(
@@ -216,6 +227,15 @@ fn print_awj(case: &crate::scene::awj::AwjCase, d: &crate::scene::awj::Derived) 
     } else {
         println!("  no jet: no SPH stages");
     }
+    println!(
+        "  particle model: {}",
+        if case.abrasive.rigid {
+            "rigid (no element update, no time-step limit)"
+        } else {
+            "elastic"
+        }
+    );
+    println!("  model: {}", d.symmetry_reason);
     if case.resolution_scale != 1.0 {
         println!("  resolution scale {} (quick look)", case.resolution_scale);
     }

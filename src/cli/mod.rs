@@ -1,6 +1,7 @@
 //! The `kerf` command line: `run`, `check`, `play`.
 
 mod check;
+mod fidelity;
 mod pictures;
 mod play;
 mod run;
@@ -110,6 +111,24 @@ pub enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Run an AWJ case with each model choice (elastic or rigid particle; full, half or
+    /// quarter model) at a few element sizes: impact velocity, eroded volume, crater depth
+    /// and rebound energy against compute time, as a table and a chart. Resumes.
+    Fidelity {
+        case: PathBuf,
+        /// Element sizes (um), comma separated.
+        #[arg(long, value_delimiter = ',', default_values_t = vec![60.0, 40.0])]
+        sizes: Vec<f64>,
+        /// Model choices, comma separated (default all six): elastic-full, elastic-half,
+        /// elastic-quarter, rigid-full, rigid-half, rigid-quarter.
+        #[arg(long, value_delimiter = ',')]
+        models: Vec<String>,
+        /// Output folder (default runs/<case>_fidelity).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 /// Runs the command line; returns the process exit code.
@@ -151,6 +170,13 @@ pub fn main() -> i32 {
             out,
             threads,
         } => study::converge(&case, &sizes, out, threads),
+        Command::Fidelity {
+            case,
+            sizes,
+            models,
+            out,
+            threads,
+        } => fidelity::fidelity(&case, &sizes, &models, out, threads),
     };
     match result {
         Ok(code) => code,

@@ -34,14 +34,24 @@ pub fn run(
         scene.display(),
         sim.threads()
     );
+    let whole = crate::record::whole_model::ModelSymmetry {
+        planes: sim.scene().scene.symmetry.clone(),
+    };
+    if !whole.is_whole() {
+        println!("  {} (the sizes below are the part's)", whole.describe());
+    }
     for b in sim.body_reports() {
+        let size = match &b.fluid {
+            Some(f) => format!("{} particles", thousands(f.particles)),
+            None => format!(
+                "{} nodes, {} elements",
+                thousands(b.nodes),
+                thousands(b.elements)
+            ),
+        };
         println!(
-            "  {}: {} nodes, {} elements, {:.4e} kg of '{}'",
-            b.name,
-            thousands(b.nodes),
-            thousands(b.elements),
-            b.mass_kg,
-            b.material
+            "  {}: {size}, {:.4e} kg of '{}'",
+            b.name, b.mass_kg, b.material
         );
     }
     for a in sim.schedule_report()?.ambiguities {

@@ -27,7 +27,19 @@ pub fn study(
         }
         println!("{:>4}  cases in all", study.cases.len());
         for c in &study.cases {
-            println!("  {}", c.id);
+            let (_, d) = c.case.expand();
+            let part = d.symmetry_reason.split(':').next().unwrap_or_default();
+            println!(
+                "  {}  [{}{}, at most {:.3e} s]",
+                c.id,
+                if c.case.abrasive.rigid {
+                    "rigid, "
+                } else {
+                    "elastic, "
+                },
+                part,
+                d.max_time_s
+            );
         }
         return Ok(0);
     }

@@ -26,6 +26,34 @@ pub struct Crater {
     pub profile: Vec<[f64; 2]>,
 }
 
+/// Completes a part model's node arrays (indexed by slot) and faces with their mirror
+/// images in each symmetry plane `(axis, at)`, so the crater is measured on the whole
+/// surface: the columns on the far side of a plane are the mirrors of those on this side.
+pub fn mirror_images(
+    positions: &mut Vec<DVec3>,
+    initial: &mut Vec<DVec3>,
+    faces: &mut Vec<[u32; 4]>,
+    planes: &[(usize, f64)],
+) {
+    for &(axis, at) in planes {
+        let n = positions.len() as u32;
+        let flip = |p: &DVec3| {
+            let mut m = *p;
+            m[axis] = 2.0 * at - m[axis];
+            m
+        };
+        let (mp, mi): (Vec<DVec3>, Vec<DVec3>) = positions
+            .iter()
+            .zip(initial.iter())
+            .map(|(p, q)| (flip(p), flip(q)))
+            .unzip();
+        positions.extend(mp);
+        initial.extend(mi);
+        let mirrored: Vec<[u32; 4]> = faces.iter().map(|f| f.map(|i| i + n)).collect();
+        faces.extend(mirrored);
+    }
+}
+
 /// Measures the crater about `impact` (its x and z) with columns of width `bin`.
 /// `positions` and `initial` are indexed by node slot; `faces` are the target's current
 /// exterior faces; `outline` the top face's initial x and z bounds (min x, max x, min z,

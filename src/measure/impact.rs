@@ -275,6 +275,15 @@ pub fn impact_result(world: &mut World) -> Option<ImpactResult> {
         (find(&tracker.projectile)?, find(&tracker.target)?)
     };
     let centre = tracker.impact.map_or(tracker.predicted_point, |i| i.point);
+    let mut faces = faces;
+    if let Some(symmetry) = world.get_resource::<crate::record::whole_model::ModelSymmetry>() {
+        let planes: Vec<(usize, f64)> = symmetry
+            .planes
+            .iter()
+            .map(|p| (p.axis.index(), p.at))
+            .collect();
+        crater::mirror_images(&mut positions, &mut initial, &mut faces, &planes);
+    }
     let c = crater(
         &positions,
         &initial,

@@ -74,11 +74,16 @@ pub fn cylinder_lattice(
     diameter: f64,
     length: f64,
     spacing: f64,
+    even_rows: bool,
 ) -> ParticleLattice {
     let a = axis.normalize();
     let (e1, e2) = frame(a);
     let (nl, dl) = layers(length, spacing);
-    let across = ((diameter / spacing).round() as usize).max(1);
+    let across = if even_rows {
+        2 * ((0.5 * diameter / spacing).round() as usize).max(1)
+    } else {
+        ((diameter / spacing).round() as usize).max(1)
+    };
     let radius = 0.5 * diameter;
     let mut disc = Vec::new();
     for j in 0..across {
@@ -118,7 +123,7 @@ mod tests {
     fn cylinder_along_any_axis_has_its_area() {
         let axis = DVec3::new(1.0, -2.0, 0.5);
         let (d, dx) = (1.02e-3, 1.02e-3 / 12.0);
-        let l = cylinder_lattice(DVec3::ZERO, axis, d, 2e-3, dx);
+        let l = cylinder_lattice(DVec3::ZERO, axis, d, 2e-3, dx, false);
         let a = axis.normalize();
         let per_layer = l.positions.len() / 24;
         assert_eq!(l.positions.len(), per_layer * 24);

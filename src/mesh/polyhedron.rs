@@ -59,6 +59,13 @@ fn cells(length: f64, element_size: f64) -> usize {
     ((length / element_size) * (1.0 - 1e-9)).ceil().max(1.0) as usize
 }
 
+/// An even count of cells, so the mid-plane of the extrusion (z = 0 of the prisms) is a node
+/// plane: the half model of a case whose tilt plane it is cuts along it.
+fn even_cells(length: f64, element_size: f64) -> usize {
+    let n = cells(length, element_size);
+    n + n % 2
+}
+
 /// Moves a mesh built in its leading frame: `rotation` about the centroid, then to `centre`.
 fn place(mut mesh: HexMesh, centre: DVec3, rotation: DQuat) -> HexMesh {
     for p in mesh.nodes.iter_mut() {
@@ -97,7 +104,7 @@ pub fn trapezoidal_prism(
         cells: [
             cells(base, element_size),
             cells(height.hypot(0.5 * (base - top)), element_size),
-            cells(depth, element_size),
+            even_cells(depth, element_size),
         ],
     };
     let mesh = mesh_blocks(&[block], base.max(height).max(depth));
@@ -132,7 +139,7 @@ pub fn triangular_prism(
         DVec3::new(r * a.cos(), r * a.sin(), 0.0)
     });
     let n = cells(0.5 * side, element_size);
-    let nz = cells(depth, element_size);
+    let nz = even_cells(depth, element_size);
     let blocks: Vec<Block> = (0..3)
         .map(|i| {
             let (a, b, c) = (v[i], v[(i + 1) % 3], v[(i + 2) % 3]);

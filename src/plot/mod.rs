@@ -43,6 +43,26 @@ impl Canvas {
         Ok(())
     }
 
+    /// Panels side by side, `columns` to a row, in one picture.
+    pub fn grid(panels: &[Canvas], columns: usize) -> Canvas {
+        let columns = columns.max(1);
+        let (pw, ph) = panels
+            .iter()
+            .fold((1, 1), |(w, h), p| (w.max(p.width), h.max(p.height)));
+        let rows = panels.len().div_ceil(columns).max(1);
+        let mut out = Canvas::new(pw * columns as u32, ph * rows as u32);
+        for (k, p) in panels.iter().enumerate() {
+            let (x0, y0) = ((k % columns) as u32 * pw, (k / columns) as u32 * ph);
+            for y in 0..p.height {
+                let src = (y * p.width * 3) as usize;
+                let dst = (((y0 + y) * out.width + x0) * 3) as usize;
+                out.pixels[dst..dst + (p.width * 3) as usize]
+                    .copy_from_slice(&p.pixels[src..src + (p.width * 3) as usize]);
+            }
+        }
+        out
+    }
+
     /// The pixel at (x, y) as RGB (tests).
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
         let i = ((y * self.width + x) * 3) as usize;

@@ -107,6 +107,10 @@ pub struct BodyStats {
     /// Sum of the initial volumes of the deleted elements (m^3).
     #[serde(deserialize_with = "lenient::number")]
     pub eroded_volume_m3: f64,
+    /// A rigid body's angular momentum about its centre of mass (kg m^2/s); zero for
+    /// deformable bodies.
+    #[serde(default, deserialize_with = "lenient::vec3")]
+    pub angular_momentum_kg_m2_s: [f64; 3],
 }
 
 /// SPH figures of one fluid body in `/stats`.
@@ -209,6 +213,10 @@ pub struct MeshRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ResultsRecord {
     pub scene: String,
+    /// What was computed: "whole model", or the part and its symmetry planes (every figure
+    /// here is for the whole model either way).
+    #[serde(default)]
+    pub model: String,
     /// "completed" (end time), "stopped" (a stop rule), or "failed" (numerical failure).
     pub status: String,
     pub reason: String,

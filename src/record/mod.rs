@@ -16,6 +16,7 @@ pub mod messages;
 pub mod reader;
 pub mod schemas;
 pub mod systems;
+pub mod whole_model;
 
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fs::File;

@@ -43,6 +43,7 @@ pub fn stats() -> String {
             ("plastic_work_j", NUMBER.into()),
             ("eroded_elements", r#"{"type":"integer"}"#.into()),
             ("eroded_volume_m3", NUMBER.into()),
+            ("angular_momentum_kg_m2_s", vec3()),
         ],
     );
     let wall = object(
@@ -135,6 +136,7 @@ pub fn results() -> String {
         RESULTS_NAME,
         &[
             ("scene", r#"{"type":"string"}"#.into()),
+            ("model", r#"{"type":"string"}"#.into()),
             ("status", r#"{"type":"string"}"#.into()),
             ("reason", r#"{"type":"string"}"#.into()),
             ("steps", r#"{"type":"integer"}"#.into()),

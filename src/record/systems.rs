@@ -135,6 +135,7 @@ pub fn stats_record(
                 plastic_work_j: s.plastic_work_j,
                 eroded_elements: s.eroded_elements,
                 eroded_volume_m3: s.eroded_volume_m3,
+                angular_momentum_kg_m2_s: s.angular_momentum.to_array(),
             })
             .collect(),
         walls: walls
@@ -214,6 +215,7 @@ pub fn record_stats_and_events(
     fluids: Query<(&Body, &BodySummary, &FluidSummary)>,
     sph: Option<Res<SphWorkspace>>,
     contacts: Option<Res<kerf_systems::contact::BodyContact>>,
+    whole: Option<Res<super::whole_model::ModelSymmetry>>,
 ) {
     // The first steps are left out, as the energy check leaves them: a velocity imposed at
     // the start dominates energies that are still tiny.
@@ -242,7 +244,7 @@ pub fn record_stats_and_events(
         list.sort_by_key(|(b, _)| b.id);
         let mut fluid_list: Vec<_> = fluids.iter().collect();
         fluid_list.sort_by_key(|(b, ..)| b.id);
-        let stats = stats_record(
+        let mut stats = stats_record(
             &clock,
             &report,
             &limits,
@@ -254,6 +256,9 @@ pub fn record_stats_and_events(
             contacts.as_deref(),
             tracker.started,
         );
+        if let Some(whole) = whole.as_deref() {
+            whole.stats(&mut stats);
+        }
         if recorder.wants(Channel::Stats) {
             recorder.write_json(
                 "/stats",

@@ -63,6 +63,10 @@ pub struct AwjCase {
     /// Abrasive-workpiece contact (the reference uses friction 0.1).
     #[serde(default)]
     pub contact: Contact,
+    /// How much of the model to compute: the default `Auto` takes the largest symmetry the
+    /// case allows (see [`AwjSymmetry`]); `kerf check` says which and why.
+    #[serde(default)]
+    pub symmetry: AwjSymmetry,
     /// Factor on every element size and the particle spacing (1: as written).
     #[serde(default = "default_scale")]
     pub resolution_scale: f64,
@@ -124,6 +128,28 @@ pub struct Abrasive {
     pub rotation: Option<Rotation>,
     #[serde(default)]
     pub hourglass: Hourglass,
+    /// Model the particle as a rigid body (its mesh gives shape, mass and inertia; it does
+    /// not deform and does not limit the time step). Default false: elastic.
+    #[serde(default)]
+    pub rigid: bool,
+}
+
+/// The part of an AWJ case that is computed. Every figure kerf reports is for the whole
+/// physical model either way.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+pub enum AwjSymmetry {
+    /// The largest of the three below that the case allows.
+    #[default]
+    Auto,
+    /// The whole model.
+    None,
+    /// The half on the +z side of the plane of the jet's tilt (z through the impact
+    /// point): any angle, radial position and traverse, for a particle shape symmetric
+    /// about that plane.
+    Half,
+    /// The quarter with x and z positive: a normal jet (90 deg), the particle on its axis
+    /// (R_p 0), no traverse, a shape symmetric about both planes.
+    Quarter,
 }
 
 fn default_nominal() -> f64 {
@@ -293,6 +319,26 @@ pub struct Derived {
     pub jet_length_m: Option<f64>,
     pub jet_trim_length_m: Option<f64>,
     pub top_length_m: Option<f64>,
+    /// The symmetry planes modelled and why (the whole model: none).
+    pub symmetry: Vec<SymmetryPlane>,
+    pub symmetry_reason: String,
+}
+
+/// Whether the node set of `mesh` is its own mirror image in the plane `x[axis] = at`.
+fn mirror_symmetric(mesh: &crate::mesh::HexMesh, axis: usize, at: f64) -> bool {
+    let tol = 1e-6 * mesh.quality().min_edge_m.max(1e-300);
+    let key = |p: DVec3| (p / tol).round().as_i64vec3();
+    let nodes: std::collections::HashSet<_> = mesh.nodes.iter().map(|p| key(*p)).collect();
+    mesh.nodes.iter().all(|p| {
+        let mut m = *p;
+        m[axis] = 2.0 * at - m[axis];
+        let k = key(m);
+        // Rounding may put a mirrored point in the next cell.
+        (-1..=1).any(|dx| {
+            (-1..=1)
+                .any(|dy| (-1..=1).any(|dz| nodes.contains(&(k + glam::I64Vec3::new(dx, dy, dz)))))
+        })
+    })
 }
 
 impl AwjCase {
@@ -540,6 +586,14 @@ impl AwjCase {
             "rebound delay (s)",
             self.time.rebound_delay,
         );
+        // An explicit half or quarter the case does not have (only once the particle's
+        // mesh can be built: its own fields are sound).
+        if c.issues.is_empty()
+            && self.symmetry != AwjSymmetry::Auto
+            && let Err(why) = self.choose_symmetry(&self.particle_probe())
+        {
+            c.fail(root.field("symmetry"), why);
+        }
         c.issues
     }
 
@@ -655,18 +709,119 @@ impl AwjCase {
         }
     }
 
+    /// The jet's flow direction `u` and the radial direction `e_r` (exact for a normal
+    /// jet, so its symmetry planes are exact), and the particle's orientation.
+    fn frame(&self) -> (DVec3, DVec3, DQuat) {
+        let theta = self.impact_angle_deg.to_radians();
+        let (u, e_r) = if self.impact_angle_deg == 90.0 {
+            (DVec3::NEG_Y, DVec3::X)
+        } else {
+            (
+                DVec3::new(theta.cos(), -theta.sin(), 0.0),
+                DVec3::new(theta.sin(), theta.cos(), 0.0),
+            )
+        };
+        // The particle tilts with the jet: its leading frame's -y turns onto u.
+        let tilt = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2 - theta);
+        let rotation = tilt * self.abrasive.rotation.map_or(DQuat::IDENTITY, |r| r.quat());
+        (u, e_r, rotation)
+    }
+
+    /// The symmetry planes this case is computed with, through the particle's centre and
+    /// the predicted impact point (both at x = 0 for a quarter, z = 0 always), and why; an
+    /// error when the requested symmetry is not one the case has. `probe` is the particle's
+    /// mesh centred at the origin in its orientation.
+    pub fn choose_symmetry(
+        &self,
+        probe: &crate::mesh::HexMesh,
+    ) -> Result<(Vec<SymmetryPlane>, String), String> {
+        let shape = self.abrasive.shape.label();
+        let cuttable = |axis: usize| {
+            mirror_symmetric(probe, axis, 0.0)
+                && super::spawn::cut_at_plane(&mut probe.clone(), axis, 0.0).is_ok()
+        };
+        let z_ok = cuttable(2);
+        let mut x_blockers = Vec::new();
+        if self.impact_angle_deg != 90.0 {
+            x_blockers.push(format!("the impact angle is {} deg", self.impact_angle_deg));
+        }
+        if self.radial_position != 0.0 {
+            x_blockers.push(format!("the radial position is {} m", self.radial_position));
+        }
+        if self.traverse_speed != 0.0 {
+            x_blockers.push(format!("the traverse speed is {} m/s", self.traverse_speed));
+        }
+        if !cuttable(0) {
+            x_blockers.push(format!(
+                "the {shape} particle is not symmetric about x = 0 (or has no node plane there) in this orientation"
+            ));
+        }
+        let z_plane = SymmetryPlane {
+            axis: Axis::Z,
+            at: 0.0,
+        };
+        let x_plane = SymmetryPlane {
+            axis: Axis::X,
+            at: 0.0,
+        };
+        let z_reason = format!(
+            "the {shape} particle is not symmetric about the tilt plane z = 0 (or has no node plane there) in this orientation"
+        );
+        match self.symmetry {
+            AwjSymmetry::None => Ok((Vec::new(), "whole model (symmetry: None)".into())),
+            AwjSymmetry::Half if z_ok => Ok((
+                vec![z_plane],
+                "half (z >= 0; symmetry: Half): the tilt plane z = 0 is a mirror plane".into(),
+            )),
+            AwjSymmetry::Quarter if z_ok && x_blockers.is_empty() => Ok((
+                vec![x_plane, z_plane],
+                "quarter (x >= 0, z >= 0; symmetry: Quarter)".into(),
+            )),
+            AwjSymmetry::Half => Err(format!("no half model: {z_reason}")),
+            AwjSymmetry::Quarter => Err(format!(
+                "no quarter model: {}",
+                if z_ok {
+                    x_blockers.join(", ")
+                } else {
+                    z_reason
+                }
+            )),
+            AwjSymmetry::Auto if !z_ok => {
+                Ok((Vec::new(), format!("whole model (Auto): {z_reason}")))
+            }
+            AwjSymmetry::Auto if x_blockers.is_empty() => Ok((
+                vec![x_plane, z_plane],
+                format!(
+                    "quarter (x >= 0, z >= 0; Auto): normal impact on the jet axis without traverse, the {shape} particle symmetric about x = 0 and z = 0"
+                ),
+            )),
+            AwjSymmetry::Auto => Ok((
+                vec![z_plane],
+                format!(
+                    "half (z >= 0; Auto): the tilt plane z = 0 is a mirror plane; not a quarter because {}",
+                    x_blockers.join(", ")
+                ),
+            )),
+        }
+    }
+
+    /// The particle's mesh centred at the origin in its orientation.
+    pub fn particle_probe(&self) -> crate::mesh::HexMesh {
+        let (_, _, rotation) = self.frame();
+        super::spawn::build_mesh(&self.abrasive_mesh(DVec3::ZERO, rotation)).0
+    }
+
     /// The ordinary scene this case describes, and the values derived on the way. Call
     /// after [`AwjCase::validate`] found nothing.
     pub fn expand(&self) -> (Scene, Derived) {
         let theta = self.impact_angle_deg.to_radians();
-        let u = DVec3::new(theta.cos(), -theta.sin(), 0.0);
-        let e_r = DVec3::new(theta.sin(), theta.cos(), 0.0);
+        let (u, e_r, rotation) = self.frame();
         let v_w = self.jet_speed();
         let v_a = self.abrasive_speed();
-        // The particle tilts with the jet: its leading frame's -y turns onto u.
-        let tilt = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2 - theta);
-        let rotation = tilt * self.abrasive.rotation.map_or(DQuat::IDENTITY, |r| r.quat());
         let probe = super::spawn::build_mesh(&self.abrasive_mesh(DVec3::ZERO, rotation)).0;
+        let (symmetry, symmetry_reason) = self
+            .choose_symmetry(&probe)
+            .unwrap_or_else(|why| (Vec::new(), why));
         let particle_volume = probe.volume();
         let lowest = probe
             .nodes
@@ -686,7 +841,13 @@ impl AwjCase {
 
         let w = &self.workpiece;
         let k = self.resolution_scale;
-        let (size, zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
+        let (size, mut zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
+        // An even number of cells across the zone in x and z, so that its centre lines are
+        // node planes: the half and quarter models are then exact cuts of the whole mesh.
+        let h_zone = w.element_size * k;
+        for a in [0, 2] {
+            zone[a] = (2.0 * (0.5 * zone[a] / h_zone).round()).max(2.0) * h_zone;
+        }
         let mid = DVec3::new(predicted.x, 0.0, predicted.z);
         let tuple = |v: DVec3| (v.x, v.y, v.z);
         let wp_min = mid + DVec3::new(-0.5 * size.x, -size.y, -0.5 * size.z);
@@ -711,6 +872,7 @@ impl AwjCase {
                 bulk_viscosity: BulkViscosity::default(),
                 erosion: w.erosion,
                 mass_scaling: 1.0,
+                rigid: None,
             }),
             Body::Solid(SolidBody {
                 name: "abrasive".into(),
@@ -721,6 +883,7 @@ impl AwjCase {
                 bulk_viscosity: BulkViscosity::default(),
                 erosion: Erosion::default(),
                 mass_scaling: 1.0,
+                rigid: self.abrasive.rigid.then(Rigid::default),
             }),
         ];
         let mut derived = Derived {
@@ -744,6 +907,8 @@ impl AwjCase {
                 }
                 _ => None,
             },
+            symmetry: symmetry.clone(),
+            symmetry_reason,
             ..Default::default()
         };
         if let Some(jet) = &self.jet {
@@ -777,6 +942,9 @@ impl AwjCase {
                     axis: tuple(-u),
                     diameter: jet.diameter,
                     length,
+                    // No particle on the planes through the axis: the half and quarter
+                    // jets are exact cuts of the whole one.
+                    even_rows: true,
                 },
                 spacing,
                 velocity: tuple(v_w * u),
@@ -811,6 +979,7 @@ impl AwjCase {
             walls: Vec::new(),
             gravity: (0.0, 0.0, 0.0),
             periodic: Vec::new(),
+            symmetry,
             sph: self.sph,
             contact: self.contact,
             time: Time {

@@ -38,6 +38,9 @@ pub struct Scene {
     /// the other (SPH bodies only).
     #[serde(default)]
     pub periodic: Vec<Periodic>,
+    /// Symmetry planes of the whole model (at most one per axis): see [`SymmetryPlane`].
+    #[serde(default)]
+    pub symmetry: Vec<SymmetryPlane>,
     /// SPH method choices (used when the scene has fluid bodies).
     #[serde(default)]
     pub sph: Sph,
@@ -304,6 +307,11 @@ pub enum FluidShape {
         axis: Vec3,
         diameter: f64,
         length: f64,
+        /// An even number of lattice rows across the diameter, so that no particle lies on
+        /// a plane through the axis along the rows (a half or quarter jet's symmetry
+        /// planes). Default false: the count nearest `diameter / spacing`.
+        #[serde(default)]
+        even_rows: bool,
     },
 }
 
@@ -472,6 +480,53 @@ pub struct SolidBody {
     /// Factor on the nodal masses, for quasi-static runs only (default 1: none).
     #[serde(default = "default_mass_scaling")]
     pub mass_scaling: f64,
+    /// Move the body as one rigid body: its mesh gives its shape, mass and inertia, its
+    /// faces stay contact and water-image surfaces, but it does not deform and sets no time
+    /// step. Default none (a deformable body). See `docs/scenes.md`.
+    #[serde(default)]
+    pub rigid: Option<Rigid>,
+}
+
+/// A rigid body's constraints and initial spin. The mesh's own symmetry planes (and the
+/// scene's) add theirs: translation held along each plane's normal, rotation only about it.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Rigid {
+    /// Axes along which the centre of mass is held at rest (its initial velocity there must
+    /// be 0).
+    #[serde(default)]
+    pub fixed_translation: Vec<Axis>,
+    /// How the body may turn (default `Free`).
+    #[serde(default)]
+    pub rotation: RigidRotation,
+    /// Initial angular velocity about the centre of mass (rad/s, world axes).
+    #[serde(default)]
+    pub angular_velocity: Vec3,
+}
+
+/// The rotational freedom of a rigid body.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+pub enum RigidRotation {
+    /// Three rotational degrees of freedom.
+    #[default]
+    Free,
+    /// Only about the axis through the centre of mass parallel to this one.
+    About(Axis),
+    /// No rotation.
+    Fixed,
+}
+
+/// A symmetry plane of the whole scene, `x[axis] = at`: only its positive side is
+/// modelled. Solid meshes are cut there (the plane must run along element faces), nodes on
+/// it are held in its normal direction, faces on it are no contact or water-image surface,
+/// fluids are cut and mirrored there, and every reported figure is for the whole model.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SymmetryPlane {
+    pub axis: Axis,
+    /// Position of the plane along `axis` (m).
+    #[serde(default)]
+    pub at: f64,
 }
 
 fn default_mass_scaling() -> f64 {

@@ -14,6 +14,7 @@ use kerf_systems::materials::{
 };
 use kerf_systems::resources::*;
 use kerf_systems::solid::hex8::{self, ElementParams, HourglassControl};
+use kerf_systems::solid::rigid::{MassProperties, RigidMotion, RigidRotation};
 use kerf_systems::solid::{BodyMesh, BodyOptions, ErosionParams, SolidWorkspace, lumped_masses};
 
 use kerf_systems::sph::boundaries::{MirrorPlane, PeriodicAxis};
@@ -305,7 +306,26 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
             .expect("validated") as u16;
         let material = materials.get(material_id);
         let density = material.reference_density();
-        let (mesh, symmetry) = build_mesh(&body.mesh);
+        let (mut mesh, mut symmetry) = build_mesh(&body.mesh);
+        // The scene's symmetry planes cut every solid along element faces.
+        for (i, plane) in scene.symmetry.iter().enumerate() {
+            let (a, at) = (plane.axis.index(), plane.at);
+            match cut_at_plane(&mut mesh, a, at) {
+                Ok(()) => symmetry.push((a, at)),
+                Err(message) => issues.push(Issue {
+                    path: root.field("symmetry").index(i),
+                    message: format!("body '{}': {message}", body.name),
+                }),
+            }
+        }
+        if mesh.elements.is_empty() {
+            issues.push(Issue {
+                path: path.field("mesh"),
+                message: "no element of this body lies on the modelled side of the symmetry planes"
+                    .into(),
+            });
+            continue;
+        }
         let quality = mesh.quality();
         if quality.min_jacobian_ratio <= 0.0 {
             issues.push(Issue {
@@ -321,7 +341,8 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
         // Boundary conditions: symmetry planes, then the scene's, later ones overriding.
         let mut constraints = vec![Constraint::default(); mesh.nodes.len()];
         let size = quality.max_edge_m.max(1e-300);
-        for &(axis, c0) in &symmetry {
+        // A rigid body's symmetry planes constrain its motion instead (below).
+        for &(axis, c0) in symmetry.iter().filter(|_| body.rigid.is_none()) {
             for (p, con) in mesh.nodes.iter().zip(constraints.iter_mut()) {
                 if (p[axis] - c0).abs() <= 1e-9 * size {
                     con.0[axis] = Dof::Velocity(0.0);
@@ -407,6 +428,34 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
 
         // Entities.
         let velocity = DVec3::from(body.velocity);
+        let motion = match &body.rigid {
+            None => None,
+            Some(rigid) => {
+                match rigid_motion(
+                    &mesh,
+                    density * body.mass_scaling,
+                    velocity,
+                    rigid,
+                    &symmetry,
+                ) {
+                    Ok(motion) => Some(motion),
+                    Err(message) => {
+                        issues.push(Issue {
+                            path: path.field("rigid"),
+                            message,
+                        });
+                        continue;
+                    }
+                }
+            }
+        };
+        // A spinning rigid body's nodes start at v + w x r.
+        let node_velocity = |p: DVec3| match &motion {
+            Some(m) => {
+                m.velocity_m_s + m.angular_velocity(m.angular_momentum).cross(p - m.centre_m)
+            }
+            None => velocity,
+        };
         let body_mesh = BodyMesh {
             positions: &mesh.nodes,
             connectivity: &mesh.elements,
@@ -432,7 +481,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
                             body_id,
                             Position(*p),
                             InitialPosition(*p),
-                            Velocity(velocity),
+                            Velocity(node_velocity(*p)),
                             Mass(*m),
                             Force::default(),
                             *c,
@@ -498,6 +547,13 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
                 mass_scaling: body.mass_scaling,
             },
         );
+        let body_slot = ws.bodies.len() - 1;
+        for &(axis, at) in &symmetry {
+            ws.mark_symmetry_faces(body_slot, &mesh.nodes, axis, at, 1e-9 * size);
+        }
+        if let Some(motion) = motion {
+            ws.make_rigid(body_slot, motion);
+        }
         for (i, &e) in node_entities.iter().enumerate() {
             if loads[i] != DVec3::ZERO {
                 nodal_loads.entries.push((e, loads[i]));
@@ -626,6 +682,9 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
             },
         ));
     }
+    world.insert_resource(crate::record::whole_model::ModelSymmetry {
+        planes: scene.symmetry.clone(),
+    });
     world.insert_resource(ExteriorFaces::of(&ws));
     world.insert_resource(materials);
     world.insert_resource(ws);
@@ -739,6 +798,95 @@ pub fn lattice_neighbours(smoothing_ratio: f64) -> usize {
     count
 }
 
+/// Cuts `mesh` at the plane `x[axis] = at`, keeping the elements on its positive side;
+/// the plane must run along element faces (no element may straddle it). Nodes on it are
+/// snapped exactly onto it.
+pub fn cut_at_plane(mesh: &mut HexMesh, axis: usize, at: f64) -> Result<(), String> {
+    let tol = 1e-9 * mesh.quality().max_edge_m.max(1e-300);
+    let straddling = mesh.elements.iter().position(|conn| {
+        let (lo, hi) = conn
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &n| {
+                let x = mesh.nodes[n as usize][axis];
+                (lo.min(x), hi.max(x))
+            });
+        lo < at - tol && hi > at + tol
+    });
+    if let Some(e) = straddling {
+        let name = ["x", "y", "z"][axis];
+        return Err(format!(
+            "element {e} of its mesh straddles the symmetry plane {name} = {at} m: the plane must run along element faces (an even number of cells across a centred zone)"
+        ));
+    }
+    mesh.retain_elements(|c| c[axis] > at);
+    for p in mesh.nodes.iter_mut() {
+        if (p[axis] - at).abs() <= tol {
+            p[axis] = at;
+        }
+    }
+    Ok(())
+}
+
+/// The rigid motion of a body spawned from `mesh`: its mass properties, the constraints of
+/// its `rigid` spec and of its symmetry planes (translation held along each normal,
+/// rotation only about it).
+fn rigid_motion(
+    mesh: &HexMesh,
+    density: f64,
+    velocity: DVec3,
+    spec: &schema::Rigid,
+    symmetry: &[(usize, f64)],
+) -> Result<RigidMotion, String> {
+    let mut fixed = [false; 3];
+    for a in &spec.fixed_translation {
+        fixed[a.index()] = true;
+    }
+    let mut rotation = match spec.rotation {
+        schema::RigidRotation::Free => RigidRotation::Free,
+        schema::RigidRotation::About(a) => RigidRotation::About(a.index()),
+        schema::RigidRotation::Fixed => RigidRotation::Fixed,
+    };
+    for &(axis, _) in symmetry {
+        fixed[axis] = true;
+        rotation = match rotation {
+            RigidRotation::Free => RigidRotation::About(axis),
+            RigidRotation::About(k) if k == axis => rotation,
+            _ => RigidRotation::Fixed,
+        };
+    }
+    let omega = DVec3::from(spec.angular_velocity);
+    for axis in 0..3 {
+        if fixed[axis] && velocity[axis].abs() > 1e-9 * velocity.length() {
+            return Err(format!(
+                "the velocity along {} is held at 0 (fixed translation or a symmetry plane) but the body starts at {} m/s there",
+                ["x", "y", "z"][axis],
+                velocity[axis]
+            ));
+        }
+    }
+    let allowed = |w: DVec3| match rotation {
+        RigidRotation::Free => true,
+        RigidRotation::About(k) => (0..3).all(|a| a == k || w[a] == 0.0),
+        RigidRotation::Fixed => w == DVec3::ZERO,
+    };
+    if !allowed(omega) {
+        return Err(format!(
+            "the initial angular velocity {:?} rad/s turns the body about an axis its rotation constraint ({rotation:?}, symmetry planes included) holds",
+            spec.angular_velocity
+        ));
+    }
+    let props = MassProperties::of_mesh(&mesh.nodes, &mesh.elements, density);
+    Ok(RigidMotion::new(
+        0,
+        &mesh.nodes,
+        props,
+        velocity,
+        omega,
+        fixed,
+        rotation,
+    ))
+}
+
 /// Spawns one SPH body (scene body `b`): its particles, its body entity, and its entry in
 /// the SPH workspace.
 fn spawn_fluid(
@@ -760,12 +908,14 @@ fn spawn_fluid(
             axis,
             diameter,
             length,
+            even_rows,
         } => mesh::cylinder_lattice(
             DVec3::from(base),
             DVec3::from(axis),
             diameter,
             length,
             spec.spacing,
+            even_rows,
         ),
     };
     // Symmetry planes: keep the positive side, mirror in the plane.
@@ -783,6 +933,26 @@ fn spawn_fluid(
         sph.boundaries.mirrors.push(MirrorPlane {
             wall: None,
             point: centre,
+            normal,
+            no_slip: false,
+            bodies: Some(vec![b as u16]),
+        });
+    }
+    // The scene's symmetry planes: the same cut and mirror for every fluid. Each kept
+    // particle keeps the full lattice's share of the volume, so the masses are the full
+    // model's whether or not the shape is symmetric about the plane.
+    for plane in &scene.symmetry {
+        let a = plane.axis.index();
+        let before = lattice.positions.len().max(1) as f64;
+        lattice.positions.retain(|p| p[a] > plane.at);
+        lattice.volume_m3 *= lattice.positions.len() as f64 / before;
+        let mut normal = DVec3::ZERO;
+        normal[a] = 1.0;
+        let mut point = DVec3::ZERO;
+        point[a] = plane.at;
+        sph.boundaries.mirrors.push(MirrorPlane {
+            wall: None,
+            point,
             normal,
             no_slip: false,
             bodies: Some(vec![b as u16]),

@@ -375,6 +375,12 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
             .any(|b| b.name() == name && matches!(b, Body::Fluid(_)))
     };
 
+    let is_rigid = |name: &str| {
+        scene
+            .bodies
+            .iter()
+            .any(|b| matches!(b, Body::Solid(s) if s.name == name && s.rigid.is_some()))
+    };
     for (i, bc) in scene.boundary_conditions.iter().enumerate() {
         let p = root.field("boundary_conditions").index(i);
         if !body_exists(&bc.body) {
@@ -383,6 +389,11 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
             c.fail(
                 p.field("body"),
                 format!("'{}' is a fluid; boundary conditions apply to solid bodies (use walls or periodic axes for fluids)", bc.body),
+            );
+        } else if is_rigid(&bc.body) {
+            c.fail(
+                p.field("body"),
+                format!("'{}' is rigid: constrain it with its `rigid` fields (fixed_translation, rotation), not node boundary conditions", bc.body),
             );
         }
         check_region(&mut c, p.field("region"), &bc.region);
@@ -886,6 +897,60 @@ fn check_sph(c: &mut Checker, scene: &Scene) {
             );
         }
     }
+    let mut planes = HashSet::new();
+    for (i, plane) in scene.symmetry.iter().enumerate() {
+        let p = root.field("symmetry").index(i);
+        if !planes.insert(plane.axis.index()) {
+            c.fail(
+                p.field("axis"),
+                format!("axis {:?} has two symmetry planes", plane.axis),
+            );
+        }
+        if !plane.at.is_finite() {
+            c.fail(p.field("at"), "the plane's position must be finite");
+        }
+        if scene.periodic.iter().any(|per| per.axis == plane.axis) {
+            c.fail(
+                p.field("axis"),
+                format!(
+                    "axis {:?} is periodic; it cannot also be a symmetry plane",
+                    plane.axis
+                ),
+            );
+        }
+    }
+    for (b, body) in scene.bodies.iter().enumerate() {
+        if let Body::Solid(s) = body
+            && let Some(r) = &s.rigid
+        {
+            let p = root.field("bodies").index(b).field("rigid");
+            c.finite3(
+                p.field("angular_velocity"),
+                "angular velocity",
+                r.angular_velocity,
+            );
+            let mut seen = HashSet::new();
+            for (i, a) in r.fixed_translation.iter().enumerate() {
+                if !seen.insert(a.index()) {
+                    c.fail(
+                        p.field("fixed_translation").index(i),
+                        format!("axis {a:?} is listed twice"),
+                    );
+                }
+            }
+        }
+    }
+    // Rigid bodies set no time step: something else must.
+    let deformable = scene
+        .bodies
+        .iter()
+        .any(|b| matches!(b, Body::Fluid(_)) || matches!(b, Body::Solid(s) if s.rigid.is_none()));
+    if !deformable && scene.time.fixed_dt.is_none() {
+        c.fail(
+            root.field("time").field("fixed_dt"),
+            "every body is rigid, so nothing sets a stable time step: give time.fixed_dt",
+        );
+    }
     let support = largest_support(scene);
     let mut axes = HashSet::new();
     for (i, per) in scene.periodic.iter().enumerate() {
@@ -1012,6 +1077,7 @@ fn check_fluid_body(c: &mut Checker, p: FieldPath, f: &FluidBody, scene: &Scene)
             axis,
             diameter,
             length,
+            ..
         } => {
             c.finite3(sp.field("base"), "cylinder base", base);
             let a = components(axis);

@@ -17,6 +17,9 @@
 //! bulk modulus, `K A^2 / V`, would exceed the step's limit for the thin elements at a
 //! graded surface; the mass rule cannot.)
 //!
+//! A rigid body's nodes take the body's mass in this rule (they cannot move alone), so
+//! the stiffness is set by the other side's mass.
+//!
 //! **Friction (solids only):** Coulomb, `|f_t| <= mu_f f_n` against the relative tangential
 //! velocity, capped by the force that stops the relative sliding within the step
 //! (`mu |v_t| / dt`), so it never reverses the slip (a regularised Coulomb law without a
@@ -506,6 +509,15 @@ pub fn body_contact(
         scratch.v[s] = vel.0;
         scratch.m[s] = mass.0;
         scratch.held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+    }
+    // A rigid body's node moves with the whole body: the mass a contact spring meets there
+    // is the body's, so the pair's reduced mass is the other side's (the spring then
+    // oscillates at omega dt0 = sqrt(scale) on that side alone, as the rule intends).
+    for body in &ws.bodies {
+        if let Some(k) = body.rigid {
+            let m = ws.rigid[k].mass_kg;
+            scratch.m[body.nodes.start as usize..body.nodes.end as usize].fill(m);
+        }
     }
     refresh_surface(
         &mut contact,

@@ -12,6 +12,7 @@
 //! back. Either way the results are the same, bit for bit.
 
 pub mod hex8;
+pub mod rigid;
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
@@ -92,6 +93,9 @@ pub struct SolidBody {
     pub params: ElementParams,
     pub erosion: ErosionParams,
     pub mass_scaling: f64,
+    /// Index into [`SolidWorkspace::rigid`] for a rigid body: its elements are not updated
+    /// and its nodes follow the rigid motion ([`rigid`]).
+    pub rigid: Option<usize>,
 }
 
 /// Node-to-element incidence in compressed rows: node n's elements are
@@ -193,6 +197,9 @@ pub struct NodeSums {
     pub kinetic_after_j: f64,
     /// Momentum at t(n), from `(v(n-1/2) + v(n+1/2))/2` (kg m/s).
     pub momentum: DVec3,
+    /// A rigid body's angular momentum about its centre of mass at t(n), the mean of the
+    /// half steps' (kg m^2/s); zero for deformable bodies.
+    pub angular_momentum: DVec3,
     pub max_speed_m_s: f64,
     pub fastest: Option<u32>,
     /// Energy the non-element forces put in over the step, `F(n) . vbar(n) dt_avg` (J), and
@@ -209,6 +216,7 @@ impl NodeSums {
             kinetic_before_j: self.kinetic_before_j + o.kinetic_before_j,
             kinetic_after_j: self.kinetic_after_j + o.kinetic_after_j,
             momentum: self.momentum + o.momentum,
+            angular_momentum: self.angular_momentum + o.angular_momentum,
             max_speed_m_s: self.max_speed_m_s.max(o.max_speed_m_s),
             fastest: if o.max_speed_m_s > self.max_speed_m_s {
                 o.fastest
@@ -286,6 +294,11 @@ pub struct SolidWorkspace {
 
     pub incidence: Incidence,
     pub mirrors: Mirrors,
+    /// The motions of the rigid bodies.
+    pub rigid: Vec<rigid::RigidMotion>,
+    /// Element faces (`hex8::FACES` order) that lie on a symmetry plane: never part of the
+    /// exterior surface (no contact, no water images, not drawn).
+    pub on_symmetry_plane: Vec<[bool; 6]>,
 }
 
 /// Marks a face on the boundary of the mesh in [`SolidWorkspace::face_neighbour`].
@@ -365,6 +378,7 @@ impl SolidWorkspace {
             params: options.params,
             erosion: options.erosion,
             mass_scaling: options.mass_scaling,
+            rigid: None,
         });
         self.incidence = Incidence::build(self.node_count(), &self.connectivity);
         // A face is shared when another element around its lowest-numbered node holds all
@@ -389,8 +403,43 @@ impl SolidWorkspace {
                     .unwrap_or(NO_NEIGHBOUR);
             }
             self.face_neighbour.push(across);
+            self.on_symmetry_plane.push([false; 6]);
         }
         (nodes, elements)
+    }
+
+    /// Makes body `body` rigid with the given motion (its `body` field is set here).
+    pub fn make_rigid(&mut self, body: usize, mut motion: rigid::RigidMotion) {
+        motion.body = body;
+        self.bodies[body].rigid = Some(self.rigid.len());
+        self.rigid.push(motion);
+    }
+
+    /// Marks the exterior faces of `body` whose four nodes lie on the plane
+    /// `x[axis] = at` (within `tol`) as symmetry faces: the model's cut, not a surface.
+    /// `positions` are the body's own nodes (its first node at index 0).
+    pub fn mark_symmetry_faces(
+        &mut self,
+        body: usize,
+        positions: &[DVec3],
+        axis: usize,
+        at: f64,
+        tol: f64,
+    ) {
+        let b = &self.bodies[body];
+        let base = b.nodes.start as usize;
+        for e in b.elements.start as usize..b.elements.end as usize {
+            for (f, local) in hex8::FACES.iter().enumerate() {
+                if self.face_neighbour[e][f] == NO_NEIGHBOUR
+                    && local.iter().all(|&i| {
+                        let n = self.connectivity[e][i] as usize - base;
+                        (positions[n][axis] - at).abs() <= tol
+                    })
+                {
+                    self.on_symmetry_plane[e][f] = true;
+                }
+            }
+        }
     }
 
     /// The body's exterior faces as node-slot quads with outward normals: faces of live
@@ -404,6 +453,9 @@ impl SolidWorkspace {
             }
             for (f, local) in hex8::FACES.iter().enumerate() {
                 let across = self.face_neighbour[e][f];
+                if self.on_symmetry_plane[e][f] {
+                    continue;
+                }
                 if across == NO_NEIGHBOUR || self.eroded[across as usize] {
                     faces.push(local.map(|i| self.connectivity[e][i]));
                 }
@@ -434,6 +486,11 @@ impl SolidWorkspace {
         let connectivity = &self.connectivity;
         let mut sums = Vec::with_capacity(self.bodies.len());
         for body in &self.bodies {
+            if body.rigid.is_some() {
+                // No stress, no forces, no time step: the corner forces stay zero.
+                sums.push(ElementSums::default());
+                continue;
+            }
             let r = body.elements.start as usize..body.elements.end as usize;
             let model = materials.get(body.material);
             let (params, density, erosion) = (body.params, body.density, body.erosion);
@@ -614,6 +671,18 @@ impl SolidWorkspace {
         let mut sums = Vec::with_capacity(self.bodies.len());
         for body in &self.bodies {
             let r = body.nodes.start as usize..body.nodes.end as usize;
+            if let Some(k) = body.rigid {
+                sums.push(self.rigid[k].step(
+                    dt,
+                    dt_prev,
+                    &force[r.clone()],
+                    &self.contact_force[r.clone()],
+                    &mut velocity[r.clone()],
+                    &mut position[r.clone()],
+                    r.start as u32,
+                ));
+                continue;
+            }
             let (internal, contact) = (
                 &self.internal_force[r.clone()],
                 &self.contact_force[r.clone()],
