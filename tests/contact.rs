@@ -193,16 +193,27 @@ fn c2_jet_on_deformable_plate_force_and_stagnation_pressure() {
 /// cells across the contact radius, as in S2), rebound speed within 2% of the impact speed.
 #[test]
 fn c1_hertz_sphere_on_elastic_block() {
-    let (rho, e, nu, r, v) = (4120.0f64, 248e9f64, 0.3f64, 5e-3f64, 20.0f64);
+    let (e, nu) = (248e9f64, 0.3f64);
+    check_hertz(
+        "validation/c1_hertz_sphere_on_block.ron",
+        "C1 Hertz on an elastic block",
+        e / (2.0 * (1.0 - nu * nu)),
+    );
+}
+
+/// Runs a Hertz scene of the C1 sphere (garnet, R 5 mm, 20 m/s, a quarter by symmetry) and
+/// checks contact time and peak force within 5% of Hertz for `e_star`, and the rebound speed
+/// within 2% of the impact speed. Returns the results.
+pub fn check_hertz(scene: &str, label: &str, e_star: f64) -> kerf::record::messages::ResultsRecord {
+    let (rho, r, v) = (4120.0f64, 5e-3f64, 20.0f64);
     let mass = rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
-    let e_star = e / (2.0 * (1.0 - nu * nu));
     let delta = (15.0 * mass * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
     let f_max = 4.0 / 3.0 * e_star * r.sqrt() * delta.powf(1.5);
     let t_c = 2.943 * delta / v;
-    let (results, file) = run(
-        load_scene("validation/c1_hertz_sphere_on_block.ron", &[]),
-        "c1_hertz",
-    );
+    let name = scene
+        .trim_start_matches("validation/")
+        .trim_end_matches(".ron");
+    let (results, file) = run(load_scene(scene, &[]), name);
     assert_eq!(results.status, "completed", "{}", results.reason);
     let touching: Vec<(f64, f64)> = file
         .stats
@@ -219,7 +230,7 @@ fn c1_hertz_sphere_on_elastic_block() {
     let peak = 4.0 * touching.iter().map(|t| t.1).fold(0.0, f64::max);
     let rebound = results.bodies[0].final_velocity_m_s[1];
     println!(
-        "C1 Hertz on an elastic block: t_c {tc:.4e} s vs {t_c:.4e} s ({:+.2}%), F_max {peak:.5e} N vs {f_max:.5e} N ({:+.2}%), rebound {rebound:.3} m/s ({:+.2}%)",
+        "{label}: t_c {tc:.4e} s vs {t_c:.4e} s ({:+.2}%), F_max {peak:.5e} N vs {f_max:.5e} N ({:+.2}%), rebound {rebound:.3} m/s ({:+.2}%)",
         100.0 * rel(tc, t_c),
         100.0 * rel(peak, f_max),
         100.0 * rel(rebound, v)
@@ -227,6 +238,7 @@ fn c1_hertz_sphere_on_elastic_block() {
     assert!(rel(tc, t_c).abs() < 0.05);
     assert!(rel(peak, f_max).abs() < 0.05);
     assert!(rel(rebound, v).abs() < 0.02);
+    results
 }
 
 /// Contact on eroding surfaces: the sphere digs through deleted elements of the block and

@@ -69,40 +69,12 @@ fn a_tumbling_rigid_block_keeps_its_angular_momentum_and_energy() {
 /// a rigid sphere on an elastic block keeps the speed (2%, as C1).
 #[test]
 fn a_rigid_sphere_on_an_elastic_block_matches_hertz() {
-    let (rho, e, nu, r, v) = (4120.0f64, 248e9f64, 0.3f64, 5e-3f64, 20.0f64);
-    let mass = rho * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
-    let e_star = e / (1.0 - nu * nu);
-    let delta = (15.0 * mass * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
-    let f_max = 4.0 / 3.0 * e_star * r.sqrt() * delta.powf(1.5);
-    let t_c = 2.943 * delta / v;
-    let (results, file) = run(
-        load_scene("validation/c1_rigid_sphere_on_block.ron", &[]),
-        "c1_rigid",
+    let (e, nu) = (248e9f64, 0.3f64);
+    let results = crate::contact::check_hertz(
+        "validation/c1_rigid_sphere_on_block.ron",
+        "C1 rigid sphere",
+        e / (1.0 - nu * nu),
     );
-    assert_eq!(results.status, "completed", "{}", results.reason);
-    let touching: Vec<(f64, f64)> = file
-        .stats
-        .iter()
-        .filter_map(|s| {
-            s.contacts
-                .first()
-                .filter(|c| c.contacts > 0)
-                .map(|c| (s.time_s, c.force_on_first_n[1]))
-        })
-        .collect();
-    let tc = touching.last().unwrap().0 - touching.first().unwrap().0;
-    // A quarter of each body (the sphere's mesh symmetry): a quarter of the force.
-    let peak = 4.0 * touching.iter().map(|t| t.1).fold(0.0, f64::max);
-    let rebound = results.bodies[0].final_velocity_m_s[1];
-    println!(
-        "C1 rigid sphere: t_c {tc:.4e} s vs {t_c:.4e} s ({:+.2}%), F_max {peak:.5e} N vs {f_max:.5e} N ({:+.2}%), rebound {rebound:.3} m/s ({:+.2}%)",
-        100.0 * rel(tc, t_c),
-        100.0 * rel(peak, f_max),
-        100.0 * rel(rebound, v)
-    );
-    assert!(rel(tc, t_c).abs() < 0.05);
-    assert!(rel(peak, f_max).abs() < 0.05);
-    assert!(rel(rebound, v).abs() < 0.02);
     // The symmetry planes hold the sphere on the axis.
     let v_end = results.bodies[0].final_velocity_m_s;
     assert!(v_end[0] == 0.0 && v_end[2] == 0.0, "{v_end:?}");

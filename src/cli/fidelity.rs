@@ -109,18 +109,7 @@ pub fn fidelity(
     out: Option<PathBuf>,
     threads: Option<usize>,
 ) -> Result<i32, KerfError> {
-    let base = SceneFile::load(file)?;
-    let Some((case, _)) = base.awj.clone() else {
-        return Err(KerfError::Usage(format!(
-            "{}: kerf fidelity needs an AwjCase file",
-            file.display()
-        )));
-    };
-    if sizes_um.is_empty() || sizes_um.iter().any(|s| !(*s > 0.0)) {
-        return Err(KerfError::Usage(
-            "--sizes must list positive element sizes in um".into(),
-        ));
-    }
+    let (base, case) = super::study::awj_case_and_sizes(file, "fidelity", sizes_um)?;
     let choices: Vec<ModelChoice> = if models.is_empty() {
         ModelChoice::ALL.to_vec()
     } else {

@@ -70,16 +70,17 @@ pub struct Rung {
     pub steps: u64,
 }
 
-pub fn converge(
+/// The AWJ case of `file` for `command` (converge, fidelity), with its ladder of element
+/// sizes checked.
+pub fn awj_case_and_sizes(
     file: &Path,
+    command: &str,
     sizes_um: &[f64],
-    out: Option<PathBuf>,
-    threads: Option<usize>,
-) -> Result<i32, KerfError> {
+) -> Result<(SceneFile, crate::scene::awj::AwjCase), KerfError> {
     let base = SceneFile::load(file)?;
     let Some((case, _)) = base.awj.clone() else {
         return Err(KerfError::Usage(format!(
-            "{}: kerf converge needs an AwjCase file",
+            "{}: kerf {command} needs an AwjCase file",
             file.display()
         )));
     };
@@ -88,6 +89,16 @@ pub fn converge(
             "--sizes must list positive element sizes in um".into(),
         ));
     }
+    Ok((base, case))
+}
+
+pub fn converge(
+    file: &Path,
+    sizes_um: &[f64],
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+) -> Result<i32, KerfError> {
+    let (base, case) = awj_case_and_sizes(file, "converge", sizes_um)?;
     let dir =
         out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}_converge", base.stem())));
     std::fs::create_dir_all(&dir).map_err(|e| KerfError::Io {

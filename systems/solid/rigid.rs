@@ -32,6 +32,7 @@
 use glam::{DMat3, DQuat, DVec3};
 
 use super::NodeSums;
+use super::hex8::NODE_XI;
 use crate::components::{Force, Position, Velocity};
 
 /// How a rigid body may turn.
@@ -64,18 +65,6 @@ const GAUSS3: [(f64, f64); 3] = [
     (0.774_596_669_241_483_4, 5.0 / 9.0),
 ];
 
-/// Isoparametric corner signs of the hex8 nodes (the kernel's order).
-const CORNERS: [[f64; 3]; 8] = [
-    [-1.0, -1.0, -1.0],
-    [1.0, -1.0, -1.0],
-    [1.0, 1.0, -1.0],
-    [-1.0, 1.0, -1.0],
-    [-1.0, -1.0, 1.0],
-    [1.0, -1.0, 1.0],
-    [1.0, 1.0, 1.0],
-    [-1.0, 1.0, 1.0],
-];
-
 impl MassProperties {
     /// Integrates `rho`, `rho x` and `rho x x^T` over the elements (Gauss 3x3x3, exact for
     /// trilinear hexahedra), so a scaled mesh (equal volume) gives the scaled inertia.
@@ -89,7 +78,7 @@ impl MassProperties {
                 for (b, wb) in GAUSS3 {
                     for (c, wc) in GAUSS3 {
                         let (mut p, mut jac) = (DVec3::ZERO, DMat3::ZERO);
-                        for (i, s) in CORNERS.iter().enumerate() {
+                        for (i, s) in NODE_XI.iter().enumerate() {
                             let (fa, fb, fc) = (1.0 + s[0] * a, 1.0 + s[1] * b, 1.0 + s[2] * c);
                             p += 0.125 * fa * fb * fc * x[i];
                             jac.x_axis += 0.125 * s[0] * fb * fc * x[i];
@@ -378,7 +367,7 @@ mod tests {
 
     fn brick(a: f64, b: f64, c: f64) -> (Vec<DVec3>, Vec<[u32; 8]>) {
         let mut p = Vec::new();
-        for s in CORNERS {
+        for s in NODE_XI {
             p.push(DVec3::new(0.5 * a * s[0], 0.5 * b * s[1], 0.5 * c * s[2]) + DVec3::ONE);
         }
         (p, vec![[0, 1, 2, 3, 4, 5, 6, 7]])
