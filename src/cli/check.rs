@@ -30,9 +30,7 @@ pub fn check(scene: &Path, threads: Option<usize>) -> Result<i32, KerfError> {
     if let Some((case, d)) = &sim.scene().awj {
         print_awj(case, d);
     }
-    let whole = crate::record::whole_model::ModelSymmetry {
-        planes: sim.scene().scene.symmetry.clone(),
-    };
+    let whole = crate::record::whole_model::ModelSymmetry::of(&sim.scene().scene);
     if whole.is_whole() {
         println!("bodies:");
     } else {

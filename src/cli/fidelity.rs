@@ -16,6 +16,8 @@ use crate::scene::SceneFile;
 use crate::scene::awj::{AwjCase, AwjSymmetry};
 use crate::scene::schema::Channel;
 use crate::sim::{OutputTarget, SimOptions, Simulation};
+use crate::study::Metric;
+use crate::study::runner::metric;
 
 /// One model choice: the particle's model and the part computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -68,25 +70,23 @@ pub struct FidelityRun {
 }
 
 impl FidelityRun {
-    fn impact(&self, f: impl Fn(&crate::record::messages::ImpactResult) -> f64) -> f64 {
-        self.results.impact.as_ref().map_or(f64::NAN, f)
-    }
-
     pub fn impact_speed_m_s(&self) -> f64 {
-        self.impact(|i| i.impact_speed_m_s.unwrap_or(f64::NAN))
+        metric(&self.results, Metric::ImpactSpeed)
     }
 
     pub fn eroded_volume_m3(&self) -> f64 {
-        self.impact(|i| i.eroded_volume_m3)
+        metric(&self.results, Metric::ErodedVolume)
     }
 
     pub fn crater_depth_m(&self) -> f64 {
-        self.impact(|i| i.crater_depth_m)
+        metric(&self.results, Metric::CraterDepth)
     }
 
-    /// The particle's kinetic energy when it left the plate, or at the end if it stayed.
+    /// The particle's kinetic energy when it left the plate, or at the end if it stayed
+    /// (the study's rebound energy is absent for a particle that stayed: every model choice
+    /// needs a point here).
     pub fn rebound_energy_j(&self) -> f64 {
-        self.impact(|i| {
+        self.results.impact.as_ref().map_or(f64::NAN, |i| {
             i.rebound_kinetic_energy_j
                 .unwrap_or(i.final_kinetic_energy_j)
         })

@@ -34,9 +34,7 @@ pub fn run(
         scene.display(),
         sim.threads()
     );
-    let whole = crate::record::whole_model::ModelSymmetry {
-        planes: sim.scene().scene.symmetry.clone(),
-    };
+    let whole = crate::record::whole_model::ModelSymmetry::of(&sim.scene().scene);
     if !whole.is_whole() {
         println!("  {} (the sizes below are the part's)", whole.describe());
     }

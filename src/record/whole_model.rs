@@ -21,6 +21,13 @@ pub struct ModelSymmetry {
 }
 
 impl ModelSymmetry {
+    /// The computed part of `scene`.
+    pub fn of(scene: &crate::scene::Scene) -> Self {
+        Self {
+            planes: scene.symmetry.clone(),
+        }
+    }
+
     /// Whole model over computed part.
     pub fn factor(&self) -> f64 {
         (1u64 << self.planes.len()) as f64

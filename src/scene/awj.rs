@@ -324,9 +324,9 @@ pub struct Derived {
     pub symmetry_reason: String,
 }
 
-/// Whether the node set of `mesh` is its own mirror image in the plane `x[axis] = at`.
-fn mirror_symmetric(mesh: &crate::mesh::HexMesh, axis: usize, at: f64) -> bool {
-    let tol = 1e-6 * mesh.quality().min_edge_m.max(1e-300);
+/// Whether the node set of `mesh` is its own mirror image in the plane `x[axis] = at`, to
+/// `tol` (m).
+fn mirror_symmetric(mesh: &crate::mesh::HexMesh, tol: f64, axis: usize, at: f64) -> bool {
     let key = |p: DVec3| (p / tol).round().as_i64vec3();
     let nodes: std::collections::HashSet<_> = mesh.nodes.iter().map(|p| key(*p)).collect();
     mesh.nodes.iter().all(|p| {
@@ -736,9 +736,11 @@ impl AwjCase {
         probe: &crate::mesh::HexMesh,
     ) -> Result<(Vec<SymmetryPlane>, String), String> {
         let shape = self.abrasive.shape.label();
+        let quality = probe.quality();
+        let tol = 1e-9 * quality.max_edge_m.max(1e-300);
         let cuttable = |axis: usize| {
-            mirror_symmetric(probe, axis, 0.0)
-                && super::spawn::cut_at_plane(&mut probe.clone(), axis, 0.0).is_ok()
+            mirror_symmetric(probe, 1e-6 * quality.min_edge_m.max(1e-300), axis, 0.0)
+                && super::spawn::cut_at_plane(&mut probe.clone(), axis, 0.0, tol).is_ok()
         };
         let z_ok = cuttable(2);
         let mut x_blockers = Vec::new();

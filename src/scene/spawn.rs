@@ -308,9 +308,14 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
         let density = material.reference_density();
         let (mut mesh, mut symmetry) = build_mesh(&body.mesh);
         // The scene's symmetry planes cut every solid along element faces.
+        let cut_tol = if scene.symmetry.is_empty() {
+            0.0
+        } else {
+            cut_tolerance(&mesh)
+        };
         for (i, plane) in scene.symmetry.iter().enumerate() {
             let (a, at) = (plane.axis.index(), plane.at);
-            match cut_at_plane(&mut mesh, a, at) {
+            match cut_at_plane(&mut mesh, a, at, cut_tol) {
                 Ok(()) => symmetry.push((a, at)),
                 Err(message) => issues.push(Issue {
                     path: root.field("symmetry").index(i),
@@ -682,9 +687,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
             },
         ));
     }
-    world.insert_resource(crate::record::whole_model::ModelSymmetry {
-        planes: scene.symmetry.clone(),
-    });
+    world.insert_resource(crate::record::whole_model::ModelSymmetry::of(scene));
     world.insert_resource(ExteriorFaces::of(&ws));
     world.insert_resource(materials);
     world.insert_resource(ws);
@@ -799,10 +802,9 @@ pub fn lattice_neighbours(smoothing_ratio: f64) -> usize {
 }
 
 /// Cuts `mesh` at the plane `x[axis] = at`, keeping the elements on its positive side;
-/// the plane must run along element faces (no element may straddle it). Nodes on it are
-/// snapped exactly onto it.
-pub fn cut_at_plane(mesh: &mut HexMesh, axis: usize, at: f64) -> Result<(), String> {
-    let tol = 1e-9 * mesh.quality().max_edge_m.max(1e-300);
+/// the plane must run along element faces (no element may straddle it by more than `tol`,
+/// m). Nodes within `tol` of it are snapped exactly onto it.
+pub fn cut_at_plane(mesh: &mut HexMesh, axis: usize, at: f64, tol: f64) -> Result<(), String> {
     let straddling = mesh.elements.iter().position(|conn| {
         let (lo, hi) = conn
             .iter()
@@ -825,6 +827,12 @@ pub fn cut_at_plane(mesh: &mut HexMesh, axis: usize, at: f64) -> Result<(), Stri
         }
     }
     Ok(())
+}
+
+/// How close to a symmetry plane a node of `mesh` counts as on it: a billionth of its
+/// longest edge.
+pub fn cut_tolerance(mesh: &HexMesh) -> f64 {
+    1e-9 * mesh.quality().max_edge_m.max(1e-300)
 }
 
 /// The rigid motion of a body spawned from `mesh`: its mass properties, the constraints of
