@@ -511,4 +511,22 @@ fn print_stage_summary(stats: &[StatsRecord]) {
             100.0 * t / total
         );
     }
+    // The benchmark figures: the work over the whole step's wall time (scenes/bench/).
+    let mut whole = Vec::new();
+    if pairs > 0.0 {
+        whole.push(format!(
+            "{:.3e} pair interactions/s, {:.3e} particle-steps/s",
+            rate(pairs, step_wall),
+            rate(particles, step_wall)
+        ));
+    }
+    if elements > 0.0 && pairs == 0.0 {
+        whole.push(format!(
+            "{:.3e} element-cycles/s",
+            rate(elements, step_wall)
+        ));
+    }
+    if step_wall > 0.0 && !whole.is_empty() {
+        println!("  whole step: {}", whole.join(", "));
+    }
 }

@@ -1016,18 +1016,24 @@ fn spawn_fluid(
     let count = lattice.positions.len();
     let h0 = sph.params.smoothing_ratio * spacing;
     let gravity = DVec3::from(scene.gravity);
-    // Hydrostatic start: pressure from the depth below the top along -g.
+    // Hydrostatic start: pressure from the depth below the top along -g (the top found
+    // once: per particle it made spawning quadratic, 16 s for the 130k-particle dam break).
+    let hydrostatic = spec.hydrostatic && gravity != DVec3::ZERO;
+    let up = if hydrostatic {
+        -gravity.normalize()
+    } else {
+        DVec3::ZERO
+    };
+    let top = lattice
+        .positions
+        .iter()
+        .map(|q| q.dot(up))
+        .fold(f64::NEG_INFINITY, f64::max)
+        + 0.5 * spacing;
     let depth_of = |p: DVec3| -> f64 {
-        if !spec.hydrostatic || gravity == DVec3::ZERO {
+        if !hydrostatic {
             return 0.0;
         }
-        let up = -gravity.normalize();
-        let top = lattice
-            .positions
-            .iter()
-            .map(|q| q.dot(up))
-            .fold(f64::NEG_INFINITY, f64::max)
-            + 0.5 * spacing;
         top - p.dot(up)
     };
     let velocity = DVec3::from(spec.velocity);

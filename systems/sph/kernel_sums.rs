@@ -224,7 +224,11 @@ pub fn density_pass<K: SmoothingKernel>(
                     *o = DensityOut::default();
                     continue;
                 }
-                *o = density_of(kernel, a, &volume, k, lists.of(k), params, wall_chain);
+                *o = if params.summation || params.delta > 0.0 {
+                    density_of(kernel, a, &volume, k, lists.of(k), params, wall_chain)
+                } else {
+                    density_of_lanes(kernel, a, &volume, k, lists.of(k), params, wall_chain)
+                };
             }
         });
 }
@@ -289,6 +293,87 @@ fn density_of<K: SmoothingKernel>(
         nearest_m: nearest2.sqrt(),
         gradient_moment: moment / 3.0,
     }
+}
+
+/// Lanes of the blocked pair loops.
+const LANES: usize = 4;
+
+/// [`density_of`] without diffusion and summation (the jet's and the dam break's choice),
+/// in blocks of [`LANES`] neighbours: their data gathered into lane arrays, then the
+/// arithmetic lane by lane without branches (coincident points weigh zero), which lets the
+/// compiler keep four independent chains in flight. The lanes are summed at the end, in a
+/// fixed order (the same for any thread count); the last `len % LANES` neighbours go
+/// through [`density_of`].
+#[inline(always)]
+fn density_of_lanes<K: SmoothingKernel>(
+    kernel: K,
+    a: &ParticleArrays,
+    volume: &[f64],
+    k: usize,
+    list: &[u32],
+    params: &PairParams,
+    wall_chain: &[bool],
+) -> DensityOut {
+    let (xa, va, ha, sa) = (a.x[k], a.v[k], a.h[k], a.grad_scale[k]);
+    let half_dt = 0.5 * params.density_dt_s;
+    let mut rate = [0.0; LANES];
+    let mut moment = [0.0; LANES];
+    let mut nearest2 = [f64::INFINITY; LANES];
+    let blocks = list.chunks_exact(LANES);
+    let rest = blocks.remainder();
+    for block in blocks {
+        let mut d = [[0.0; LANES]; 3];
+        let mut vab = [[0.0; LANES]; 3];
+        let (mut h, mut mb, mut sb, mut vb, mut wall) = (
+            [0.0; LANES],
+            [0.0; LANES],
+            [0.0; LANES],
+            [0.0; LANES],
+            [false; LANES],
+        );
+        for l in 0..LANES {
+            let b = block[l] as usize;
+            let (xb, v_b) = (a.x[b], a.v[b]);
+            d[0][l] = xa.x - xb.x;
+            d[1][l] = xa.y - xb.y;
+            d[2][l] = xa.z - xb.z;
+            vab[0][l] = va.x - v_b.x;
+            vab[1][l] = va.y - v_b.y;
+            vab[2][l] = va.z - v_b.z;
+            h[l] = 0.5 * (ha + a.h[b]);
+            mb[l] = a.m[b];
+            sb[l] = a.grad_scale[b];
+            vb[l] = volume[b];
+            wall[l] = wall_chain[a.chain[b] as usize];
+        }
+        for l in 0..LANES {
+            let r2 = d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l];
+            let near = if wall[l] { f64::INFINITY } else { r2 };
+            nearest2[l] = nearest2[l].min(near);
+            let dm = [
+                d[0][l] - half_dt * vab[0][l],
+                d[1][l] - half_dt * vab[1][l],
+                d[2][l] - half_dt * vab[2][l],
+            ];
+            let rm2 = dm[0] * dm[0] + dm[1] * dm[1] + dm[2] * dm[2];
+            let live = r2 != 0.0 && rm2 != 0.0;
+            let rm = if live { rm2.sqrt() } else { 1.0 };
+            let plain = kernel.dw_dr_over_r(rm, 1.0 / h[l]);
+            let plain = if live { plain } else { 0.0 };
+            moment[l] -= vb[l] * plain * rm2;
+            let f = plain * 0.5 * (sa + sb[l]);
+            rate[l] += mb[l] * f * (vab[0][l] * dm[0] + vab[1][l] * dm[1] + vab[2][l] * dm[2]);
+        }
+    }
+    let mut out = density_of(kernel, a, volume, k, rest, params, wall_chain);
+    let sum = |x: [f64; LANES]| x.iter().sum::<f64>();
+    out.rate += sum(rate);
+    out.gradient_moment += sum(moment) / 3.0;
+    let nearest2 = nearest2
+        .iter()
+        .fold(out.nearest_m * out.nearest_m, |m, x| m.min(*x));
+    out.nearest_m = nearest2.sqrt();
+    out
 }
 
 /// The force pass over every real particle; returns the per-chunk wall-ghost forces.
@@ -578,6 +663,59 @@ mod tests {
         for &b in lists.of(centre) {
             assert!(out[b as usize].rate > 0.0);
         }
+    }
+
+    /// The blocked density loop gives the scalar loop's rate, gradient moment and nearest
+    /// distance to round-off, for each kernel, with a midpoint shift, varied gradient
+    /// factors and smoothing lengths, a coincident pair and wall images in the lists.
+    #[test]
+    fn blocked_density_loop_matches_the_scalar_loop() {
+        let (mut a, lists) = lattice(7, 0.1, 1.3);
+        for k in 0..a.len() {
+            a.grad_scale[k] = 0.95 + 0.1 * ((k * 37) % 11) as f64 / 11.0;
+            a.h[k] *= 1.0 - 0.02 * ((k * 13) % 5) as f64;
+            a.chain[k] = (k % 9 == 4) as u16;
+        }
+        let (first, second) = (lists.of(0)[0] as usize, lists.of(0)[1] as usize);
+        a.x[second] = a.x[first];
+        let p = PairParams {
+            delta: 0.0,
+            summation: false,
+            density_dt_s: 2e-5,
+            ..params()
+        };
+        let wall = [false, true];
+        let volume: Vec<f64> = a.m.iter().zip(&a.rho).map(|(m, r)| m / r).collect();
+        fn compare<K: SmoothingKernel>(
+            kernel: K,
+            a: &ParticleArrays,
+            lists: &NeighbourLists,
+            volume: &[f64],
+            p: &PairParams,
+            wall: &[bool],
+        ) {
+            for k in (0..a.len()).filter(|&k| a.chain[k] == 0) {
+                let list = lists.of(k);
+                let scalar = density_of(kernel, a, volume, k, list, p, wall);
+                let blocked = density_of_lanes(kernel, a, volume, k, list, p, wall);
+                let close = |x: f64, y: f64, scale: f64| (x - y).abs() <= 1e-12 * scale;
+                assert!(list.len() > LANES, "{k}");
+                assert!(
+                    close(scalar.rate, blocked.rate, scalar.rate.abs().max(1.0)),
+                    "{k}"
+                );
+                assert!(
+                    close(scalar.gradient_moment, blocked.gradient_moment, 1.0),
+                    "{k}: {} {}",
+                    scalar.gradient_moment,
+                    blocked.gradient_moment
+                );
+                assert!(close(scalar.nearest_m, blocked.nearest_m, 0.1), "{k}");
+            }
+        }
+        compare(Quadratic, &a, &lists, &volume, &p, &wall);
+        compare(CubicSpline, &a, &lists, &volume, &p, &wall);
+        compare(WendlandC2, &a, &lists, &volume, &p, &wall);
     }
 
     /// Density summation on a regular lattice is close to m / dx^3 for each kernel.

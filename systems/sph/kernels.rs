@@ -100,6 +100,24 @@ impl SmoothingKernel for CubicSpline {
             -s * 0.75 * t * t
         }
     }
+
+    #[inline(always)]
+    fn dw_dr_over_r(self, r: f64, inv_h: f64) -> f64 {
+        // 1/(pi h^4) f'(q) / r with q/r = 1/h: no division inside q < 1, one outside
+        // (the default form took four: 1/inv_h, r/h, 1/(pi h^4) and the / r).
+        let q = r * inv_h;
+        if q >= 2.0 {
+            return 0.0;
+        }
+        let i2 = inv_h * inv_h;
+        let s = i2 * i2 * inv_h / PI;
+        if q < 1.0 {
+            s * (-3.0 + 2.25 * q)
+        } else {
+            let t = 2.0 - q;
+            -s * 0.75 * t * t / q
+        }
+    }
 }
 
 impl SmoothingKernel for WendlandC2 {

@@ -296,43 +296,56 @@ impl SphWorkspace {
                 ghost_rank[e - n] = k as u32;
             }
         }
+        // Gathered into sorted order in parallel, each sorted slot written by its own task
+        // (it was a serial scatter by slot).
+        let fe_offset = self.ghosts.len() - self.fe_ghosts.len();
+        let src = Sources {
+            order: &self.grid.order,
+            n,
+            ghosts: &self.ghosts,
+        };
+        let viscosity: Vec<f64> = self
+            .fluids
+            .iter()
+            .map(|f| f.material.viscosity_pa_s)
+            .collect();
+        let (slot_x, slot_v) = (&self.slot_x, &self.slot_v);
+        let (ghost_x, chains) = (&self.ghost_positions, &self.ghost_builder.chains);
+        let (fe_ghosts, fe_chain) = (&self.fe_ghosts, self.fe_chain);
+        let particle_fluid = &self.particle_fluid;
         let s = &mut self.sorted;
-        for slot in 0..n {
-            let k = self.rank[slot] as usize;
-            let f = &self.fluids[self.particle_fluid[slot] as usize];
-            s.x[k] = self.slot_x[slot];
-            s.v[k] = self.slot_v[slot];
-            s.m[k] = self.slot_m[slot];
-            s.h[k] = self.slot_h[slot];
-            s.rho[k] = self.slot_rho[slot];
-            s.mu[k] = f.material.viscosity_pa_s;
-            s.grad_scale[k] = self.slot_grad_scale[slot];
-            s.alpha[k] = self.slot_alpha[slot];
-            s.chain[k] = 0;
-            s.fluid[k] = self.particle_fluid[slot];
-            s.source[k] = k as u32;
-        }
-        for (g, ghost) in self.ghosts.iter().enumerate() {
-            let k = ghost_rank[g] as usize;
-            let src = ghost.source as usize;
-            let chain = &self.ghost_builder.chains[ghost.chain as usize];
-            s.x[k] = self.ghost_positions[g];
-            s.v[k] = chain.velocity.apply(self.slot_v[src]);
-            if self.fe_chain != 0 && ghost.chain == self.fe_chain {
-                s.v[k] = self.fe_ghosts[g + self.fe_ghosts.len() - self.ghosts.len()].velocity;
+        gather(&mut s.x, |k| match src.of(k) {
+            Source::Real(slot) => slot_x[slot],
+            Source::Ghost(g) => ghost_x[g],
+        });
+        gather(&mut s.v, |k| match src.of(k) {
+            Source::Real(slot) => slot_v[slot],
+            Source::Ghost(g) => {
+                let ghost = &src.ghosts[g];
+                if fe_chain != 0 && ghost.chain == fe_chain {
+                    fe_ghosts[g - fe_offset].velocity
+                } else {
+                    chains[ghost.chain as usize]
+                        .velocity
+                        .apply(slot_v[ghost.source as usize])
+                }
             }
-            s.m[k] = self.slot_m[src];
-            s.h[k] = self.slot_h[src];
-            s.rho[k] = self.slot_rho[src];
-            s.mu[k] = self.fluids[self.particle_fluid[src] as usize]
-                .material
-                .viscosity_pa_s;
-            s.grad_scale[k] = self.slot_grad_scale[src];
-            s.alpha[k] = self.slot_alpha[src];
-            s.chain[k] = ghost.chain;
-            s.fluid[k] = self.particle_fluid[src];
-            s.source[k] = self.rank[src];
-        }
+        });
+        gather(&mut s.m, |k| self.slot_m[src.slot(k)]);
+        gather(&mut s.h, |k| self.slot_h[src.slot(k)]);
+        gather(&mut s.rho, |k| self.slot_rho[src.slot(k)]);
+        gather(&mut s.mu, |k| {
+            viscosity[particle_fluid[src.slot(k)] as usize]
+        });
+        gather(&mut s.grad_scale, |k| self.slot_grad_scale[src.slot(k)]);
+        gather(&mut s.alpha, |k| self.slot_alpha[src.slot(k)]);
+        gather(&mut s.chain, |k| match src.of(k) {
+            Source::Real(_) => 0,
+            Source::Ghost(g) => src.ghosts[g].chain,
+        });
+        gather(&mut s.fluid, |k| particle_fluid[src.slot(k)]);
+        let rank = &self.rank;
+        gather(&mut s.source, |k| rank[src.slot(k)]);
         self.wall_particles.clear();
         self.wall_particles.resize(self.boundaries.mirrors.len(), 0);
         for g in &self.ghosts {
@@ -475,4 +488,48 @@ impl SphWorkspace {
             }
         }
     }
+}
+
+/// Where a sorted position's data come from: a real particle's slot or a ghost's index.
+enum Source {
+    Real(usize),
+    Ghost(usize),
+}
+
+/// The sort's order read back: sorted position -> real slot or ghost.
+struct Sources<'a> {
+    order: &'a [u32],
+    n: usize,
+    ghosts: &'a [Ghost],
+}
+
+impl Sources<'_> {
+    #[inline]
+    fn of(&self, k: usize) -> Source {
+        let e = self.order[k] as usize;
+        if e < self.n {
+            Source::Real(e)
+        } else {
+            Source::Ghost(e - self.n)
+        }
+    }
+
+    /// The real particle's slot (a ghost's source).
+    #[inline]
+    fn slot(&self, k: usize) -> usize {
+        match self.of(k) {
+            Source::Real(slot) => slot,
+            Source::Ghost(g) => self.ghosts[g].source as usize,
+        }
+    }
+}
+
+/// `dst[k] = value(k)` for every sorted position, in parallel (each task writes its own
+/// slots, so the result is the same for any thread count).
+fn gather<T: Send>(dst: &mut [T], value: impl Fn(usize) -> T + Sync) {
+    use rayon::prelude::*;
+    dst.par_iter_mut()
+        .enumerate()
+        .with_min_len(4096)
+        .for_each(|(k, d)| *d = value(k));
 }
