@@ -13,6 +13,19 @@ pub mod sim;
 pub mod study;
 
 pub use error::KerfError;
+
+/// The git commit this build was made from ("unknown" outside a checkout; "-modified" when
+/// tracked files differed from it): recorded in every recording, results record and study
+/// row, so results made by code whose physics changed since can be found and rerun.
+pub const KERF_COMMIT: &str = env!("KERF_COMMIT");
+
+/// "0.1.0 (commit 0123456789ab)": the version line of the CLI and the run banner.
+pub const KERF_VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (commit ",
+    env!("KERF_COMMIT"),
+    ")"
+);
 pub use kerf_systems as systems;
 pub use sim::{OutputTarget, Progress, RunStatus, SimOptions, Simulation};
 

@@ -203,6 +203,7 @@ impl Simulation {
     fn write_header(&mut self) {
         let meta = RunMetadata {
             kerf_version: env!("CARGO_PKG_VERSION").into(),
+            kerf_commit: crate::KERF_COMMIT.into(),
             scene: self.scene.scene.name.clone(),
             scene_file: self.scene.path.display().to_string(),
             threads: self.threads,
@@ -702,6 +703,7 @@ impl Simulation {
         let walls = self.world.get_resource::<Walls>();
         ResultsRecord {
             scene: self.scene.scene.name.clone(),
+            kerf_commit: crate::KERF_COMMIT.into(),
             model: String::new(),
             status: status.into(),
             reason: reason.into(),

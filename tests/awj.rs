@@ -207,6 +207,14 @@ fn a_study_resumes_where_it_was_killed() {
     assert_eq!(run_study(&file, &opts).unwrap(), (0, 2));
     let csv = std::fs::read_to_string(opts.dir.join("results.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
+    // Every row says which build made it.
+    assert!(
+        csv.lines().next().unwrap().ends_with(",kerf_commit"),
+        "{csv}"
+    );
+    for row in csv.lines().skip(1) {
+        assert!(row.ends_with(&format!(",{}", kerf::KERF_COMMIT)), "{row}");
+    }
     assert!(opts.dir.join("charts").join("v.png").exists());
 }
 

@@ -48,6 +48,15 @@ fn what_play_reads_back_equals_what_was_written() {
     let meta = file.metadata.as_ref().unwrap();
     assert_eq!(meta.threads, 2);
     assert_eq!(meta.kerf_version, env!("CARGO_PKG_VERSION"));
+    // The build's commit, in the metadata and the results (a 12-digit hash in a checkout).
+    assert_eq!(meta.kerf_commit, kerf::KERF_COMMIT);
+    assert_eq!(results.kerf_commit, kerf::KERF_COMMIT);
+    let hash = kerf::KERF_COMMIT.trim_end_matches("-modified");
+    assert!(
+        hash == "unknown" || (hash.len() == 12 && hash.chars().all(|c| c.is_ascii_hexdigit())),
+        "{}",
+        kerf::KERF_COMMIT
+    );
     assert!(file.events.iter().any(|e| e.kind == "contact_begin"));
     assert_eq!(file.events.last().unwrap().kind, "run_end");
 

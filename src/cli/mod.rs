@@ -17,7 +17,7 @@ use crate::error::KerfError;
 #[derive(Parser, Debug)]
 #[command(
     name = "kerf",
-    version,
+    version = crate::KERF_VERSION,
     about = "Explicit dynamics for high-speed impact: SPH water coupled to FE solids, with erosion."
 )]
 pub struct Cli {

@@ -43,9 +43,14 @@ pub fn play(
 
     match &run.metadata {
         Some(m) => println!(
-            "recording {} | kerf {} | scene '{}' ({}) | {} threads | started {}",
+            "recording {} | kerf {}{} | scene '{}' ({}) | {} threads | started {}",
             file.display(),
             m.kerf_version,
+            if m.kerf_commit.is_empty() {
+                String::new()
+            } else {
+                format!(" (commit {})", m.kerf_commit)
+            },
             m.scene,
             m.scene_file,
             m.threads,

@@ -29,7 +29,7 @@ pub fn run(
         .map(|p| p.to_path_buf());
     println!(
         "kerf {} | scene '{}' ({}) | {} threads",
-        env!("CARGO_PKG_VERSION"),
+        crate::KERF_VERSION,
         sim.scene().scene.name,
         scene.display(),
         sim.threads()

@@ -213,6 +213,10 @@ pub struct MeshRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ResultsRecord {
     pub scene: String,
+    /// The git commit of the build that made these results ([`crate::KERF_COMMIT`]; empty
+    /// in older recordings).
+    #[serde(default)]
+    pub kerf_commit: String,
     /// What was computed: "whole model", or the part and its symmetry planes (every figure
     /// here is for the whole model either way).
     #[serde(default)]
@@ -354,6 +358,9 @@ pub struct FailureRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunMetadata {
     pub kerf_version: String,
+    /// The git commit of the build ([`crate::KERF_COMMIT`]; empty in older recordings).
+    #[serde(default)]
+    pub kerf_commit: String,
     pub scene: String,
     pub scene_file: String,
     pub threads: usize,
@@ -365,6 +372,7 @@ impl RunMetadata {
     pub fn to_map(&self) -> std::collections::BTreeMap<String, String> {
         [
             ("kerf_version", &self.kerf_version),
+            ("kerf_commit", &self.kerf_commit),
             ("scene", &self.scene),
             ("scene_file", &self.scene_file),
             ("threads", &self.threads.to_string()),
@@ -380,6 +388,7 @@ impl RunMetadata {
         let get = |k: &str| m.get(k).cloned().unwrap_or_default();
         Self {
             kerf_version: get("kerf_version"),
+            kerf_commit: get("kerf_commit"),
             scene: get("scene"),
             scene_file: get("scene_file"),
             threads: get("threads").parse().unwrap_or(0),

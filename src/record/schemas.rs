@@ -136,6 +136,7 @@ pub fn results() -> String {
         RESULTS_NAME,
         &[
             ("scene", r#"{"type":"string"}"#.into()),
+            ("kerf_commit", r#"{"type":"string"}"#.into()),
             ("model", r#"{"type":"string"}"#.into()),
             ("status", r#"{"type":"string"}"#.into()),
             ("reason", r#"{"type":"string"}"#.into()),

@@ -317,7 +317,7 @@ pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfE
     let mut out = String::from(
         "group,case,vertical_distance_m,radial_position_m,impact_angle_deg,traverse_speed_m_s,pump_pressure_pa,jet,shape,resolution_scale,\
          status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,rebound_kinetic_energy_j,final_kinetic_energy_j,\
-         crater_depth_m,crater_width_m,impact_shift_m,steps,wall_time_s\n",
+         crater_depth_m,crater_width_m,impact_shift_m,steps,wall_time_s,kerf_commit\n",
     );
     for (case, r) in all {
         let mut row = vec![format!("\"{}\"", case.group), case.id.clone()];
@@ -342,6 +342,7 @@ pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfE
         row.push(opt(imp.and_then(|i| i.impact_shift_m)));
         row.push(res.steps.to_string());
         row.push(format!("{:.3}", res.wall_time_s));
+        row.push(res.kerf_commit.clone());
         out.push_str(&row.join(","));
         out.push('\n');
     }
