@@ -58,6 +58,28 @@ fn every_shipped_scene_loads_and_spawns() {
     }
 }
 
+/// A UTF-8 byte-order mark (some editors write one) is not part of the scene: the file
+/// loads as it does without one, and errors keep their line and column.
+#[test]
+fn a_byte_order_mark_is_accepted_and_locations_are_unchanged() {
+    let path = repo().join("scenes/quickstart.ron");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let plain = SceneFile::parse("quickstart.ron", text.clone()).unwrap();
+    let marked = SceneFile::parse("quickstart.ron", format!("\u{feff}{text}")).unwrap();
+    assert_eq!(
+        ron::to_string(&plain.scene).unwrap(),
+        ron::to_string(&marked.scene).unwrap()
+    );
+    let bad = std::fs::read_to_string(repo().join("tests/bad_scenes/missing_comma.ron")).unwrap();
+    let plain = SceneFile::parse("bad.ron", bad.clone())
+        .unwrap_err()
+        .to_string();
+    let marked = SceneFile::parse("bad.ron", format!("\u{feff}{bad}"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(plain, marked);
+}
+
 #[test]
 fn bad_scenes_are_refused_with_their_own_located_message() {
     let mut files = Vec::new();

@@ -41,6 +41,8 @@ pub struct AwjCase {
     pub name: String,
     #[serde(default)]
     pub description: String,
+    /// Named materials (a name given twice is an error).
+    #[serde(deserialize_with = "super::schema::unique_names")]
     pub materials: BTreeMap<String, Material>,
     pub workpiece: Workpiece,
     pub abrasive: Abrasive,

@@ -132,6 +132,12 @@ impl SceneFile {
     /// Parses and validates scene text; `path` names it in errors.
     pub fn parse(path: impl AsRef<Path>, source: String) -> Result<Self, SceneError> {
         let path = path.as_ref().to_path_buf();
+        // A UTF-8 byte-order mark (some Windows editors write one) is not part of the text;
+        // lines and columns are unchanged without it (it is a zero-width character).
+        let source = match source.strip_prefix('\u{feff}') {
+            Some(rest) => rest.to_string(),
+            None => source,
+        };
         let map = SourceMap::parse(&source);
         if top_level_kind(&source) == "AwjCase" {
             return Self::parse_awj(path, source, map);

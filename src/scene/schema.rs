@@ -21,7 +21,9 @@ pub struct Scene {
     pub name: String,
     #[serde(default)]
     pub description: String,
-    /// Named materials; bodies refer to them by name.
+    /// Named materials; bodies refer to them by name. A name given twice is an error (a
+    /// map would keep the last silently).
+    #[serde(deserialize_with = "unique_names")]
     pub materials: BTreeMap<String, Material>,
     pub bodies: Vec<Body>,
     #[serde(default)]
@@ -1007,4 +1009,37 @@ impl Default for Diagnostics {
             stop_on_hourglass: false,
         }
     }
+}
+
+/// A map of named entries that refuses a name given twice, where a plain map keeps the
+/// last one and the run then fails far from the cause.
+pub fn unique_names<'de, D, V>(deserializer: D) -> Result<BTreeMap<String, V>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    V: Deserialize<'de>,
+{
+    struct Names<V>(std::marker::PhantomData<V>);
+    impl<'de, V: Deserialize<'de>> serde::de::Visitor<'de> for Names<V> {
+        type Value = BTreeMap<String, V>;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("a map of names to entries")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some(name) = map.next_key::<String>()? {
+                if out.contains_key(&name) {
+                    return Err(serde::de::Error::custom(format!(
+                        "the name \"{name}\" is given twice; each entry needs its own name"
+                    )));
+                }
+                let value = map.next_value()?;
+                out.insert(name, value);
+            }
+            Ok(out)
+        }
+    }
+    deserializer.deserialize_map(Names(std::marker::PhantomData))
 }
