@@ -20,6 +20,33 @@ fn check_describes_the_run() {
     }
 }
 
+/// A reader that closes kerf's output early (`kerf check scene | head -1`) ends kerf
+/// quietly with code 0, not with a broken-pipe panic and its backtrace.
+#[test]
+fn a_closed_output_pipe_ends_the_command_quietly() {
+    use std::io::Read;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kerf"))
+        .args(["check", "scenes/awj/default.ron"])
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Closed before kerf has printed anything: checking the reference case takes seconds.
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    let status = child.wait().unwrap();
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(status.code(), Some(0), "{err}");
+}
+
 #[test]
 fn run_then_play_in_every_form() {
     let rec = out_path("cli_run");

@@ -132,7 +132,34 @@ pub enum Command {
 }
 
 /// Runs the command line; returns the process exit code.
+///
+/// A reader that closes the output early (`kerf play run.mcap | head`) ends the command
+/// quietly with code 0: Rust ignores SIGPIPE, so every `println!` to a closed pipe would
+/// panic with "failed printing to stdout: Broken pipe" and a backtrace.
 pub fn main() -> i32 {
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_broken_pipe(info.payload()) {
+            default_hook(info);
+        }
+    }));
+    match std::panic::catch_unwind(run_command) {
+        Ok(code) => code,
+        Err(payload) if is_broken_pipe(&*payload) => 0,
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+/// Whether a panic is std's "failed printing to stdout" on a closed pipe.
+fn is_broken_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    let message = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied());
+    message.is_some_and(|m| m.starts_with("failed printing to std") && m.contains("Broken pipe"))
+}
+
+fn run_command() -> i32 {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run {
