@@ -170,6 +170,21 @@ fn corrupt_recordings_are_refused_clearly() {
     );
     assert!(!err.contains("panicked"));
 
+    // The MCAP header alone (a run killed at once, or a copy cut short): no messages, said
+    // so, exit 2, for the summary and the CSV alike.
+    let path = out_path("header_only");
+    std::fs::write(&path, &intact[..40]).unwrap();
+    for extra in [&[][..], &["--csv", "-"][..]] {
+        let mut args = vec!["play", path.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (code, out, err) = kerf(&args);
+        assert_eq!(code, Some(2), "{out}{err}");
+        assert!(
+            err.contains(&path.display().to_string()) && err.contains("holds no messages"),
+            "{err}"
+        );
+    }
+
     // Cut short: reads what is complete and says so.
     let path = out_path("cut");
     std::fs::write(&path, &intact[..intact.len() * 2 / 3]).unwrap();

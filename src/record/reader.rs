@@ -168,6 +168,14 @@ impl RunFile {
                 }
             }
         }
+        if run.message_count == 0 {
+            // Nothing to show: an empty table with exit 0 would read as "the run recorded
+            // nothing wrong".
+            return Err(err(match &run.truncated {
+                Some(why) => format!("holds no messages: {why}"),
+                None => "holds no messages (nothing was recorded)".into(),
+            }));
+        }
         if run.truncated.is_none() && run.results.is_none() {
             run.truncated =
                 Some("the run did not write its results (it was stopped before the end)".into());
