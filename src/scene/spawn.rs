@@ -1024,12 +1024,16 @@ fn spawn_fluid(
     } else {
         DVec3::ZERO
     };
-    let top = lattice
-        .positions
-        .iter()
-        .map(|q| q.dot(up))
-        .fold(f64::NEG_INFINITY, f64::max)
-        + 0.5 * spacing;
+    let top = if hydrostatic {
+        lattice
+            .positions
+            .iter()
+            .map(|q| q.dot(up))
+            .fold(f64::NEG_INFINITY, f64::max)
+            + 0.5 * spacing
+    } else {
+        0.0
+    };
     let depth_of = |p: DVec3| -> f64 {
         if !hydrostatic {
             return 0.0;

@@ -157,6 +157,9 @@ pub struct SphWorkspace {
     pub ghosts: Vec<Ghost>,
     pub ghost_positions: Vec<DVec3>,
     pub ghost_builder: GhostBuilder,
+    /// The slot each sorted position's particle data come from (a ghost's source; kept to
+    /// avoid allocating every step).
+    pub slot_of_sorted: Vec<u32>,
     pub grid: CellGrid,
     pub lists: NeighbourLists,
     pub sorted: ParticleArrays,
@@ -331,21 +334,26 @@ impl SphWorkspace {
                 }
             }
         });
-        gather(&mut s.m, |k| self.slot_m[src.slot(k)]);
-        gather(&mut s.h, |k| self.slot_h[src.slot(k)]);
-        gather(&mut s.rho, |k| self.slot_rho[src.slot(k)]);
-        gather(&mut s.mu, |k| {
-            viscosity[particle_fluid[src.slot(k)] as usize]
-        });
-        gather(&mut s.grad_scale, |k| self.slot_grad_scale[src.slot(k)]);
-        gather(&mut s.alpha, |k| self.slot_alpha[src.slot(k)]);
         gather(&mut s.chain, |k| match src.of(k) {
             Source::Real(_) => 0,
             Source::Ghost(g) => src.ghosts[g].chain,
         });
-        gather(&mut s.fluid, |k| particle_fluid[src.slot(k)]);
+        // The slot each sorted position takes its particle data from (a ghost's source),
+        // resolved once for the gathers below.
+        let mut slot_of = std::mem::take(&mut self.slot_of_sorted);
+        slot_of.resize(total, 0);
+        gather(&mut slot_of, |k| src.slot(k) as u32);
+        let slot = |k: usize| slot_of[k] as usize;
+        gather(&mut s.m, |k| self.slot_m[slot(k)]);
+        gather(&mut s.h, |k| self.slot_h[slot(k)]);
+        gather(&mut s.rho, |k| self.slot_rho[slot(k)]);
+        gather(&mut s.mu, |k| viscosity[particle_fluid[slot(k)] as usize]);
+        gather(&mut s.grad_scale, |k| self.slot_grad_scale[slot(k)]);
+        gather(&mut s.alpha, |k| self.slot_alpha[slot(k)]);
+        gather(&mut s.fluid, |k| particle_fluid[slot(k)]);
         let rank = &self.rank;
-        gather(&mut s.source, |k| rank[src.slot(k)]);
+        gather(&mut s.source, |k| rank[slot(k)]);
+        self.slot_of_sorted = slot_of;
         self.wall_particles.clear();
         self.wall_particles.resize(self.boundaries.mirrors.len(), 0);
         for g in &self.ghosts {
