@@ -107,21 +107,27 @@ impl Simulation {
             .num_threads(threads)
             .build()
             .map_err(|e| KerfError::Usage(format!("cannot start {threads} threads: {e}")))?;
+        let out_path = match &options.output {
+            OutputTarget::Disabled => None,
+            OutputTarget::File(p) => Some(p.clone()),
+            OutputTarget::SceneDefault => Some(match &scene.scene.output.file {
+                Some(f) => PathBuf::from(f),
+                None => PathBuf::from("runs").join(format!("{}.mcap", scene.stem())),
+            }),
+        };
+        // Before anything is built: a run must not truncate a scene given as its output.
+        if let Some(p) = &out_path {
+            Recorder::may_write(p)
+                .map_err(|m| KerfError::Usage(format!("{}: {m}", p.display())))?;
+        }
         let mut world = World::new();
         let reports =
             spawn_scene(&mut world, &scene.scene).map_err(|issues| scene.error(issues))?;
 
         let config = RecordConfig::from(&scene.scene.output);
-        let recorder = match &options.output {
-            OutputTarget::Disabled => Recorder::disabled(config),
-            OutputTarget::File(p) => Recorder::create(p, config)?,
-            OutputTarget::SceneDefault => {
-                let p = match &scene.scene.output.file {
-                    Some(f) => PathBuf::from(f),
-                    None => PathBuf::from("runs").join(format!("{}.mcap", scene.stem())),
-                };
-                Recorder::create(&p, config)?
-            }
+        let recorder = match &out_path {
+            None => Recorder::disabled(config),
+            Some(p) => Recorder::create(p, config)?,
         };
         world.insert_resource(recorder);
         world.init_resource::<RunTracker>();
@@ -680,6 +686,7 @@ impl Simulation {
                         plastic_work_j: s.plastic_work_j,
                         eroded_elements: s.eroded_elements,
                         eroded_volume_m3: s.eroded_volume_m3,
+                        eroded_by_cause: s.eroded_by_cause,
                     }
                 })
                 .collect(),

@@ -54,6 +54,8 @@ pub struct BodySummary {
     pub eroded_elements: u64,
     pub eroded_volume_m3: f64,
     pub eroded_energy_j: f64,
+    /// The deleted elements by cause (their counts and volumes add up to the two above).
+    pub eroded_by_cause: crate::solid::ErodedByCause,
 }
 
 impl BodySummary {

@@ -98,10 +98,28 @@ pub fn energy_and_hourglass_checks(
     mut failure: ResMut<Failure>,
     mut events: ResMut<EventLog>,
     bodies: Query<(&Body, &BodySummary)>,
+    slots: Query<(
+        Option<&NodeSlot>,
+        Option<&ElementSlot>,
+        Option<&ParticleSlot>,
+    )>,
 ) {
     if failure.is_set() {
         return;
     }
+    // "node 12", "element 5", "particle 7": the index within its body, as a user counts.
+    let label = |entity: Option<Entity>, body: &Body| -> String {
+        match entity.and_then(|e| slots.get(e).ok()) {
+            Some((Some(n), _, _)) => format!("node {}", n.0.saturating_sub(body.nodes.start)),
+            Some((_, Some(e), _)) => {
+                format!("element {}", e.0.saturating_sub(body.elements.start))
+            }
+            Some((_, _, Some(p))) => {
+                format!("particle {}", p.0.saturating_sub(body.particles.start))
+            }
+            _ => "(unknown)".into(),
+        }
+    };
     let mut r = EnergyReport {
         initial_total_j: report.initial_total_j,
         reference_j: report.reference_j,
@@ -156,12 +174,12 @@ pub fn energy_and_hourglass_checks(
             body: Some(body.name.clone()),
             message: format!(
                 "energy balance error {:.2}% exceeds the limit {:.2}% (total {:.4e} J, initial {:.4e} J); \
-                 fastest node or particle {} of body '{}' at {:.4e} m/s",
+                 fastest: {} of body '{}' at {:.4e} m/s",
                 100.0 * r.balance_error,
                 100.0 * config.energy_error_limit,
                 r.total_j,
                 initial,
-                summary.fastest_node.map(|e| e.to_string()).unwrap_or_default(),
+                label(summary.fastest_node, body),
                 body.name,
                 summary.max_speed_m_s
             ),
@@ -184,14 +202,14 @@ pub fn energy_and_hourglass_checks(
             let element = s.worst_hourglass_element;
             let message = format!(
                 "hourglassing in body '{}': hourglass energy {:.3e} J, hourglass-mode kinetic energy {:.3e} J, \
-                 peak internal energy {:.3e} J (ratio {:.1}% > limit {:.1}%); worst element {}",
+                 peak internal energy {:.3e} J (ratio {:.1}% > limit {:.1}%); worst: {}",
                 body.name,
                 s.hourglass_energy_j,
                 s.hourglass_mode_energy_j,
                 r.peak_internal_j[i],
                 100.0 * ratio,
                 100.0 * config.hourglass_ratio_limit,
-                element.map(|e| e.to_string()).unwrap_or_default()
+                label(element, body)
             );
             let mut event = SimEvent::new(&clock, "hourglass_warning", message.clone())
                 .body(body.name.clone())

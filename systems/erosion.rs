@@ -84,6 +84,7 @@ pub fn erode_elements(
             summary.eroded_elements += 1;
             summary.eroded_volume_m3 += state.initial_volume_m3;
             summary.eroded_energy_j += carried;
+            summary.eroded_by_cause.add(cause, state.initial_volume_m3);
         }
         let centroid = ws.connectivity[e]
             .iter()
@@ -96,8 +97,8 @@ pub fn erode_elements(
                 &clock,
                 "element_eroded",
                 format!(
-                    "element {entity} of body '{}' deleted ({}), initial volume {:.4e} m^3",
-                    body.name,
+                    "{} deleted ({}), initial volume {:.4e} m^3",
+                    ws.element_label(e),
                     cause.as_str(),
                     state.initial_volume_m3
                 ),

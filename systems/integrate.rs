@@ -161,9 +161,7 @@ pub fn central_difference(
             time_s: clock.time_s,
             entity: Some(entity),
             body: Some(body.clone()),
-            message: format!(
-                "node {entity} of body '{body}' (slot {i}) has a non-finite velocity or position"
-            ),
+            message: format!("{} has a non-finite velocity or position", ws.node_label(i)),
         });
         return;
     }

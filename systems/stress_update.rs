@@ -204,12 +204,13 @@ fn raise_element_failure(ws: &SolidWorkspace, e: usize, clock: &SimClock, failur
         ElementFailure::Inverted { volume_m3 } => (
             FailureKind::InvertedElement,
             format!(
-                "element {entity} of body '{body}' (slot {e}) inverted: volume {volume_m3:.3e} m^3"
+                "{} inverted: volume {volume_m3:.3e} m^3",
+                ws.element_label(e)
             ),
         ),
         ElementFailure::NonFinite => (
             FailureKind::NonFinite,
-            format!("element {entity} of body '{body}' (slot {e}) produced a non-finite stress"),
+            format!("{} produced a non-finite stress", ws.element_label(e)),
         ),
     };
     failure.raise(NumericalFailure {

@@ -95,6 +95,21 @@ fn the_particle_alone_erodes_the_plate_at_40_um() {
     );
     assert!(i.eroded_volume_m3 > 0.0);
     assert!(i.crater_depth_m > 0.0);
+    // The quarter model's deletions by cause, scaled to the whole plate like the totals,
+    // add up to them.
+    let by_cause = i.eroded_by_cause.expect("deletions by cause");
+    let causes = [
+        by_cause.damage,
+        by_cause.inverted,
+        by_cause.time_step,
+        by_cause.distortion,
+    ];
+    assert_eq!(
+        causes.iter().map(|t| t.elements).sum::<u64>(),
+        i.eroded_elements
+    );
+    let volume: f64 = causes.iter().map(|t| t.volume_m3).sum();
+    assert!((volume - i.eroded_volume_m3).abs() <= 1e-9 * i.eroded_volume_m3);
 }
 
 #[test]
@@ -230,6 +245,43 @@ fn a_study_resumes_where_it_was_killed() {
         );
     }
     assert!(opts.dir.join("charts").join("v.png").exists());
+}
+
+/// Two groups holding the same case (the study's 90-degree no-jet case is in groups 2 and
+/// 5): it runs once and the twin gets a copy of its results, saying whose they are.
+#[test]
+fn a_case_in_two_groups_runs_once() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("kerf-tests")
+        .join("study-twins");
+    let _ = std::fs::remove_dir_all(&dir);
+    let study = tiny_study_at(&dir, "0.1e-3, 0.2e-3");
+    let text = std::fs::read_to_string(&study).unwrap().replacen(
+        "VerticalDistance([0.1e-3, 0.2e-3])])]",
+        "VerticalDistance([0.1e-3, 0.2e-3])]), (name: \"again\", set: [VerticalDistance(0.2e-3)])]",
+        1,
+    );
+    std::fs::write(&study, text).unwrap();
+    let file = StudyFile::load(&study).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(file.cases.len(), 3);
+    let opts = StudyOptions {
+        dir: dir.join("out"),
+        jobs: 2,
+        threads: 1,
+        limit: None,
+        keep_stale_physics: false,
+    };
+    // Two runs, three finished cases.
+    assert_eq!(run_study(&file, &opts).unwrap(), (2, 3));
+    let ran = finished(&opts, &file.cases[1]).expect("the case ran");
+    let copy = finished(&opts, &file.cases[2]).expect("its twin has results");
+    assert_eq!(ran.same_as, None);
+    assert_eq!(copy.same_as.as_deref(), Some(file.cases[1].id.as_str()));
+    assert_eq!(copy.group, "again");
+    assert_eq!(copy.results, ran.results);
+    // The twin's file lost (say, deleted by hand) comes back without a run.
+    std::fs::remove_file(result_path(&opts.dir, &file.cases[2].id)).unwrap();
+    assert_eq!(run_study(&file, &opts).unwrap(), (0, 3));
 }
 
 #[test]

@@ -122,7 +122,7 @@ fn run_then_play_in_every_form() {
 #[test]
 fn exit_codes_say_what_went_wrong() {
     let rec = out_path("cli_unstable");
-    let (code, out, _) = kerf(&[
+    let (code, out, err) = kerf(&[
         "run",
         "-q",
         "scenes/validation/unstable_time_step.ron",
@@ -130,7 +130,12 @@ fn exit_codes_say_what_went_wrong() {
         rec.to_str().unwrap(),
     ]);
     assert_eq!(code, Some(3), "numerical failure: {out}");
-    assert!(out.contains("FAILED (unstable_time_step) at step 0"));
+    // The failure on stderr, where a script watching the run looks; the summary on stdout.
+    assert!(
+        err.contains("FAILED (unstable_time_step) at step 0"),
+        "{err}"
+    );
+    assert!(!out.contains("FAILED") && out.contains("failed:"), "{out}");
     let (code, _, err) = kerf(&["run", "no/such/scene.ron"]);
     assert_eq!(code, Some(2));
     assert!(err.contains("no/such/scene.ron") && err.contains("cannot read"));
@@ -186,4 +191,57 @@ fn fidelity_charts_model_choices_and_resumes() {
     let (code, out, _) = kerf(&["check", "scenes/awj/default.ron"]);
     assert_eq!(code, Some(0));
     assert!(out.contains("model: "), "{out}");
+}
+
+/// Arguments that would do harm or mislead are refused by the parser or before anything is
+/// written (exit 2): a scene given as the recording to write, a thread count of 0 or far
+/// past the cores, a snapshot time past the recording or not a number, output flags that
+/// exclude each other.
+#[test]
+fn harmful_or_misleading_arguments_are_refused() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("kerf-tests")
+        .join("cli-refusals");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("scene.ron");
+    std::fs::copy(repo().join("scenes/validation/s1_bar_impact.ron"), &scene).unwrap();
+    let before = std::fs::read(&scene).unwrap();
+    let scene_s = scene.to_str().unwrap();
+    let (code, _, err) = kerf(&["run", "-q", scene_s, "--out", scene_s]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("is not a kerf recording"), "{err}");
+    assert_eq!(
+        std::fs::read(&scene).unwrap(),
+        before,
+        "the scene was touched"
+    );
+    for threads in ["0", "100000"] {
+        let (code, _, err) = kerf(&["run", "-q", scene_s, "--threads", threads]);
+        assert_eq!(code, Some(2), "--threads {threads}: {err}");
+        assert!(err.contains("--threads"), "{err}");
+    }
+    // A recording is written, then written over (an earlier recording may be replaced).
+    let rec = dir.join("run.mcap");
+    let rec_s = rec.to_str().unwrap();
+    for _ in 0..2 {
+        let (code, _, err) = kerf(&["run", "-q", scene_s, "--out", rec_s]);
+        assert_eq!(code, Some(0), "{err}");
+    }
+    for at in ["1", "NaN", "-1e-6", "inf"] {
+        let (code, out, err) = kerf(&["play", rec_s, &format!("--at={at}")]);
+        assert_eq!(code, Some(2), "--at {at}: {out}{err}");
+        assert!(err.contains("--at"), "{err}");
+    }
+    for flags in [
+        &["--json", "--csv", "-"][..],
+        &["--at", "1e-6", "--json"],
+        &["--csv", "-", "--vtk", "x"],
+        &["--picture-times", "1e-6"],
+    ] {
+        let mut args = vec!["play", rec_s];
+        args.extend_from_slice(flags);
+        let (code, _, err) = kerf(&args);
+        assert_eq!(code, Some(2), "{flags:?}: {err}");
+    }
 }

@@ -41,6 +41,12 @@ fn hourglassing_is_flagged_without_control_and_held_with_it() {
         flagged[0].entity.is_some(),
         "the warning names the worst element"
     );
+    // By its index in the body, not by an ECS entity id ("64853v0").
+    assert!(
+        flagged[0].message.contains("worst: element ") && !flagged[0].message.contains("v0"),
+        "{}",
+        flagged[0].message
+    );
     assert!(off.warnings.iter().any(|w| w.contains("hourglassing")));
 
     let (_, on_file) = run(

@@ -159,6 +159,14 @@ fn s3_element_is_deleted_at_the_tensile_failure_strain() {
     // Its volume is the body's eroded volume.
     assert!((results.bodies[0].eroded_volume_m3 - 1e-9).abs() < 1e-15);
     assert_eq!(results.bodies[0].eroded_elements, 1);
+    // And it is booked under its cause, damage, and nothing else.
+    let by_cause = results.bodies[0].eroded_by_cause;
+    assert_eq!(by_cause.damage.elements, 1);
+    assert!((by_cause.damage.volume_m3 - 1e-9).abs() < 1e-15);
+    assert_eq!(
+        by_cause.inverted.elements + by_cause.time_step.elements + by_cause.distortion.elements,
+        0
+    );
 }
 
 /// S3 note: under confined compression the triaxiality falls far below -0.570, where the
@@ -302,6 +310,17 @@ fn an_inverted_element_is_deleted_or_stops_the_run() {
     );
     assert_eq!(results.status, "completed");
     assert!(inverted > 0);
+    // The results book the deletions under their causes, as the events name them.
+    let body = &results.bodies[0];
+    let booked = body.eroded_by_cause;
+    assert_eq!(booked.inverted.elements as usize, inverted);
+    assert_eq!(
+        booked.damage.elements
+            + booked.inverted.elements
+            + booked.time_step.elements
+            + booked.distortion.elements,
+        body.eroded_elements
+    );
     assert!(
         file.events
             .iter()

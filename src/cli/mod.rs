@@ -36,7 +36,7 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores; results are identical for any count).
-        #[arg(long)]
+        #[arg(long, value_parser = parse_threads)]
         threads: Option<usize>,
         /// No progress bar.
         #[arg(long, short)]
@@ -48,8 +48,10 @@ pub enum Command {
     /// Validate a scene and print what it would run: entities, element quality, time step,
     /// step count, memory and the schedule.
     Check {
+        /// Scene file (RON).
         scene: PathBuf,
-        #[arg(long)]
+        /// Worker threads for setting the scene up (default: all cores).
+        #[arg(long, value_parser = parse_threads)]
         threads: Option<usize>,
         /// Set the scene up even when its memory estimate exceeds the memory available.
         #[arg(long)]
@@ -60,20 +62,20 @@ pub enum Command {
         /// Recording (MCAP) written by `kerf run`.
         file: PathBuf,
         /// Export every /stats record as CSV to this file ('-' for standard output).
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["json", "at", "vtk", "pictures"])]
         csv: Option<PathBuf>,
         /// Print the final results record as JSON.
-        #[arg(long)]
+        #[arg(long, conflicts_with_all = ["at", "vtk", "pictures"])]
         json: bool,
-        /// Print the figures of the snapshot nearest this time (s).
-        #[arg(long)]
+        /// Print the figures of the snapshot nearest this time (s; within the recording).
+        #[arg(long, value_parser = parse_time, conflicts_with_all = ["vtk", "pictures"])]
         at: Option<f64>,
         /// Rows in the stats table.
         #[arg(long, default_value_t = 12)]
         rows: usize,
         /// Write a ParaView series to this folder: `<run>.pvd` and one `.vtu` per snapshot
         /// (solids with their element fields, particles with theirs).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "pictures")]
         vtk: Option<PathBuf>,
         /// Write PNG pictures of the impact to this folder: crater section (plastic strain)
         /// and top view (damage), and the water's speed and pressure around the particle.
@@ -81,7 +83,7 @@ pub enum Command {
         pictures: Option<PathBuf>,
         /// Times (s) of the pictures, comma separated; each uses the nearest snapshot
         /// (default: the last).
-        #[arg(long, value_delimiter = ',')]
+        #[arg(long, value_delimiter = ',', value_parser = parse_time, requires = "pictures")]
         picture_times: Vec<f64>,
     },
     /// Run a parameter study (`Study(..)` file): the cases not finished yet, several at
@@ -91,6 +93,7 @@ pub enum Command {
     /// case's ratio): maximum strain energy, eroded volume and impact velocity against
     /// compute time, as a table and a chart.
     Converge {
+        /// AWJ case file (`AwjCase(..)`).
         case: PathBuf,
         /// Element sizes (um), comma separated.
         #[arg(long, value_delimiter = ',', default_values_t = vec![60.0, 50.0, 40.0, 30.0, 20.0])]
@@ -98,13 +101,15 @@ pub enum Command {
         /// Output folder (default runs/<case>_converge).
         #[arg(long)]
         out: Option<PathBuf>,
-        #[arg(long)]
+        /// Worker threads per run (default: all cores).
+        #[arg(long, value_parser = parse_threads)]
         threads: Option<usize>,
     },
     /// Run an AWJ case with each model choice (elastic or rigid particle; full, half or
     /// quarter model) at a few element sizes: impact velocity, eroded volume, crater depth
     /// and rebound energy against compute time, as a table and a chart. Resumes.
     Fidelity {
+        /// AWJ case file (`AwjCase(..)`).
         case: PathBuf,
         /// Element sizes (um), comma separated.
         #[arg(long, value_delimiter = ',', default_values_t = vec![60.0, 40.0])]
@@ -116,9 +121,43 @@ pub enum Command {
         /// Output folder (default runs/<case>_fidelity).
         #[arg(long)]
         out: Option<PathBuf>,
-        #[arg(long)]
+        /// Worker threads per run (default: all cores).
+        #[arg(long, value_parser = parse_threads)]
         threads: Option<usize>,
     },
+}
+
+/// `--threads`: at least 1, and at most four per core of this machine (more only queue).
+pub fn parse_threads(text: &str) -> Result<usize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}' is not a whole number of threads"))?;
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    if n == 0 {
+        return Err("at least 1 thread".into());
+    }
+    if n > 4 * cores {
+        return Err(format!(
+            "{n} threads on {cores} core(s): at most {} (four per core)",
+            4 * cores
+        ));
+    }
+    Ok(n)
+}
+
+/// A time (s): a finite number, not negative.
+fn parse_time(text: &str) -> Result<f64, String> {
+    let t: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}' is not a time in seconds"))?;
+    if !t.is_finite() || t < 0.0 {
+        return Err(format!(
+            "'{text}': a time must be a finite number of seconds, not negative"
+        ));
+    }
+    Ok(t)
 }
 
 /// Runs the command line; returns the process exit code.

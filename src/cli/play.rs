@@ -46,6 +46,13 @@ pub fn play(
         return Ok(0);
     }
     if let Some(t) = at {
+        let end = run.stats.last().map_or(0.0, |s| s.time_s);
+        if t > end * (1.0 + 1e-9) {
+            return Err(KerfError::Usage(format!(
+                "{}: --at {t:e} s is past the recording's end ({end:e} s)",
+                file.display()
+            )));
+        }
         print_snapshot(&run, t);
         return Ok(0);
     }

@@ -70,7 +70,32 @@ pub fn run(
         );
         b
     };
+    // Without a terminal the bar is hidden: a plain line on stderr every 10 s instead, so a
+    // run under a batch system or piped to a file still says how far it is.
+    use std::io::IsTerminal;
+    let plain = !quiet && !std::io::stderr().is_terminal();
+    let mut next_line_s = 10.0;
     let results = sim.run(|p| {
+        if plain && p.wall_s >= next_line_s {
+            next_line_s = p.wall_s + 10.0;
+            let eta = if p.time_s > 0.0 {
+                format!(
+                    ", about {:.0} s left",
+                    p.wall_s * (p.end_time_s / p.time_s - 1.0)
+                )
+            } else {
+                String::new()
+            };
+            eprintln!(
+                "progress: t {:.3e} of {:.3e} s ({:.1}%), step {}, dt {:.2e} s, {:.0} s wall{eta}",
+                p.time_s,
+                p.end_time_s,
+                100.0 * (p.time_s / p.end_time_s).clamp(0.0, 1.0),
+                p.step,
+                p.dt_s,
+                p.wall_s
+            );
+        }
         let frac = (p.time_s / p.end_time_s).clamp(0.0, 1.0);
         bar.set_position((frac * 1000.0) as u64);
         let rate = if p.wall_s > 0.0 {
@@ -132,6 +157,32 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
             b.name, v[0], v[1], v[2], v0[0], v0[1], v0[2], b.kinetic_energy_j
         );
     }
+    for b in r.bodies.iter().filter(|b| b.eroded_elements > 0) {
+        println!(
+            "  {}: {} elements eroded, {:.4e} m^3 ({})",
+            b.name,
+            b.eroded_elements,
+            b.eroded_volume_m3,
+            by_cause(&b.eroded_by_cause)
+        );
+    }
+    if let Some(i) = &r.impact {
+        println!(
+            "  impact of '{}' on '{}': {}; crater {:.1} um deep, {:.1} um wide{}",
+            i.projectile,
+            i.target,
+            i.impact_speed_m_s
+                .map_or("no contact".into(), |v| format!("{v:.1} m/s")),
+            i.crater_depth_m * 1e6,
+            i.crater_width_m * 1e6,
+            i.surface.map_or(String::new(), |c| format!(
+                "; displaced {:.3e} m^3, pile-up {:.3e} m^3 (surface within {:.0} um)",
+                c.displaced_volume_m3,
+                c.pile_up_volume_m3,
+                c.radius_m * 1e6
+            ))
+        );
+    }
     for w in &r.walls {
         let span = match (w.first_contact_s, w.contact_end_s) {
             (Some(a), Some(b)) => format!("contact {a:.4e} .. {b:.4e} s ({:.4e} s)", b - a),
@@ -163,19 +214,16 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
             }
         );
     }
+    // Warnings and the failure go to stderr, where a script watching a run looks.
     for w in &r.warnings {
-        println!("  warning: {w}");
+        eprintln!("  warning: {w}");
     }
     if let Some(f) = &r.failure {
-        println!(
-            "  FAILED ({}) at step {} t = {:.6e} s{}: {}",
-            f.kind,
-            f.step,
-            f.time_s,
-            f.entity
-                .map(|e| format!(", entity {}", bevy_ecs::entity::Entity::from_bits(e)))
-                .unwrap_or_default(),
-            f.message
+        // The message names the body and the node or element by its index in the body;
+        // the entity id stays in the JSON for tools.
+        eprintln!(
+            "  FAILED ({}) at step {} t = {:.6e} s: {}",
+            f.kind, f.step, f.time_s, f.message
         );
     }
     if let Some(p) = record {
@@ -186,5 +234,20 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
             bytes(size),
             p.display()
         );
+    }
+}
+
+/// "damage 12 (8.1e-14 m^3), inverted 1 (6.0e-15 m^3)": the causes that deleted anything.
+fn by_cause(e: &kerf_systems::solid::ErodedByCause) -> String {
+    let parts: Vec<String> = kerf_systems::solid::ErosionCause::ALL
+        .iter()
+        .map(|&c| (c, e.tally(c)))
+        .filter(|(_, t)| t.elements > 0)
+        .map(|(c, t)| format!("{} {} ({:.2e} m^3)", c.as_str(), t.elements, t.volume_m3))
+        .collect();
+    if parts.is_empty() {
+        "no cause booked".into()
+    } else {
+        parts.join(", ")
     }
 }

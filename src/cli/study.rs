@@ -23,7 +23,7 @@ pub struct StudyArgs {
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Threads per case (default 1).
-    #[arg(long)]
+    #[arg(long, value_parser = super::parse_threads)]
     pub threads: Option<usize>,
     /// Run at most this many new cases (a timing sample), then write the table.
     #[arg(long)]

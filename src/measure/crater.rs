@@ -29,6 +29,7 @@ pub struct Crater {
 /// Completes a part model's node arrays (indexed by slot) and faces with their mirror
 /// images in each symmetry plane `(axis, at)`, so the crater is measured on the whole
 /// surface: the columns on the far side of a plane are the mirrors of those on this side.
+/// The mirrored faces keep outward normals; the faces in a plane are dropped.
 pub fn mirror_images(
     positions: &mut Vec<DVec3>,
     initial: &mut Vec<DVec3>,
@@ -36,6 +37,16 @@ pub fn mirror_images(
     planes: &[(usize, f64)],
 ) {
     for &(axis, at) in planes {
+        // Faces in the plane are inside the whole body, not on its surface.
+        let scale = initial
+            .iter()
+            .map(|p| p[axis].abs())
+            .fold(at.abs(), f64::max)
+            .max(f64::MIN_POSITIVE);
+        faces.retain(|f| {
+            !f.iter()
+                .all(|&i| (initial[i as usize][axis] - at).abs() <= 1e-9 * scale)
+        });
         let n = positions.len() as u32;
         let flip = |p: &DVec3| {
             let mut m = *p;
@@ -49,7 +60,11 @@ pub fn mirror_images(
             .unzip();
         positions.extend(mp);
         initial.extend(mi);
-        let mirrored: Vec<[u32; 4]> = faces.iter().map(|f| f.map(|i| i + n)).collect();
+        // A mirror turns a quad's winding over: reversed, its normal points out again.
+        let mirrored: Vec<[u32; 4]> = faces
+            .iter()
+            .map(|f| [f[0] + n, f[3] + n, f[2] + n, f[1] + n])
+            .collect();
         faces.extend(mirrored);
     }
 }

@@ -36,6 +36,9 @@ pub struct ImpactTracker {
     pub outline: [f64; 4],
     /// Width of the crater section and its bins (m).
     pub bin_m: f64,
+    /// The projectile's largest initial extent (m; its vertical one is never cut by a
+    /// symmetry plane): the surface crater is measured within twice this of the impact.
+    pub projectile_size_m: f64,
     /// Where the straight initial path meets the top face.
     pub predicted_point: DVec3,
     /// The rebound and settling parameters of the stop rule (None: no stop rule).
@@ -89,6 +92,15 @@ impl ImpactTracker {
             ],
             |o, p| [o[0].min(p.x), o[1].max(p.x), o[2].min(p.z), o[3].max(p.z)],
         );
+        let extent = |axis: usize| {
+            let (lo, hi) = projectile_nodes
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p[axis]), hi.max(p[axis]))
+                });
+            (hi - lo).max(0.0)
+        };
+        let projectile_size_m = extent(0).max(extent(1)).max(extent(2));
         let lowest = crate::mesh::leading_point(projectile_nodes);
         let predicted_point = if velocity.y < 0.0 {
             lowest + velocity * ((lowest.y - surface_y) / -velocity.y)
@@ -101,6 +113,7 @@ impl ImpactTracker {
             surface_y,
             outline,
             bin_m,
+            projectile_size_m,
             predicted_point,
             stop,
             last_velocity: velocity,
@@ -289,6 +302,18 @@ pub fn impact_result(world: &mut World) -> Option<ImpactResult> {
         centre,
         tracker.bin_m,
     );
+    let surface = (tracker.projectile_size_m > 0.0).then(|| {
+        super::surface_crater(
+            &positions,
+            &initial,
+            &faces,
+            tracker.surface_y,
+            tracker.outline,
+            centre,
+            2.0 * tracker.projectile_size_m,
+            0.25 * tracker.bin_m,
+        )
+    });
     let v = projectile.velocity();
     let shift = tracker.impact.map(|i| {
         let d = i.point - tracker.predicted_point;
@@ -312,9 +337,11 @@ pub fn impact_result(world: &mut World) -> Option<ImpactResult> {
         final_kinetic_energy_j: 0.5 * projectile.mass_kg * v.length_squared(),
         eroded_elements: target.eroded_elements,
         eroded_volume_m3: target.eroded_volume_m3,
+        eroded_by_cause: Some(target.eroded_by_cause),
         crater_depth_m: c.depth_m,
         crater_width_m: c.width_m,
         crater_width_z_m: c.width_z_m,
         crater_profile_m: c.profile,
+        surface,
     })
 }

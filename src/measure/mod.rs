@@ -1,9 +1,13 @@
 //! Measurements of a run beyond the energy ledger: one body's impact on another
 //! ([`impact`]: impact velocity, rebound, impact shift, the stop rule) and the crater it
-//! leaves ([`crater`]: depth, width and the profile of a section through the impact point).
+//! leaves ([`crater`]: depth, width and the profile of a section through the impact point,
+//! by element columns; [`surface`]: displaced volume, pile-up, depth and width from the
+//! interpolated deformed surface).
 
 pub mod crater;
 pub mod impact;
+pub mod surface;
 
 pub use crater::{Crater, crater};
 pub use impact::{ImpactTracker, add_to_schedule, impact_result};
+pub use surface::{SurfaceCrater, surface_crater};

@@ -1,6 +1,8 @@
 //! The typed JSON messages kerf writes (and `kerf play` reads back). Field names carry
 //! their units.
 
+use crate::measure::SurfaceCrater;
+use kerf_systems::solid::ErodedByCause;
 use serde::{Deserialize, Serialize};
 
 /// JSON has no NaN or infinity: serde_json writes them as `null`. These read `null` back as
@@ -286,12 +288,19 @@ pub struct ImpactResult {
     pub eroded_elements: u64,
     /// Initial volume of the target's deleted elements (m^3).
     pub eroded_volume_m3: f64,
+    /// The target's deleted elements by cause (absent in records of older builds).
+    #[serde(default)]
+    pub eroded_by_cause: Option<ErodedByCause>,
     pub crater_depth_m: f64,
     /// Crater width along x (the section through the impact point) and along z (m).
     pub crater_width_m: f64,
     pub crater_width_z_m: f64,
     /// (x, depth) along the section through the impact point (m).
     pub crater_profile_m: Vec<[f64; 2]>,
+    /// The crater from the interpolated deformed surface: displaced volume, pile-up, depth
+    /// and widths (absent in records of older builds).
+    #[serde(default)]
+    pub surface: Option<SurfaceCrater>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -319,6 +328,9 @@ pub struct BodyResult {
     pub eroded_elements: u64,
     #[serde(deserialize_with = "lenient::number")]
     pub eroded_volume_m3: f64,
+    /// The deleted elements by cause (zero in records of older builds).
+    #[serde(default)]
+    pub eroded_by_cause: ErodedByCause,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

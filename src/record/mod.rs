@@ -108,6 +108,33 @@ impl Recorder {
     }
 
     /// Creates (truncates) `path`, creating its directory if needed.
+    /// Whether a recording may be written at `path`: a new file, an empty one or an
+    /// earlier recording (MCAP magic at its start). Anything else, such as the scene itself
+    /// given as `--out`, is refused with the reason, before anything is truncated.
+    pub fn may_write(path: &Path) -> Result<(), String> {
+        use std::io::Read;
+        let Ok(meta) = std::fs::metadata(path) else {
+            return Ok(());
+        };
+        if meta.is_dir() {
+            return Err("is a folder; give a file name ending in .mcap".into());
+        }
+        if meta.len() == 0 {
+            return Ok(());
+        }
+        let mut head = [0u8; 8];
+        let n = File::open(path)
+            .and_then(|mut f| f.read(&mut head))
+            .map_err(|e| format!("cannot read it to check it is a recording: {e}"))?;
+        if n < 8 || head != *mcap::MAGIC {
+            return Err(
+                "exists and is not a kerf recording (MCAP); refusing to overwrite it: choose another --out"
+                    .into(),
+            );
+        }
+        Ok(())
+    }
+
     pub fn create(path: &Path, config: RecordConfig) -> Result<Self, RecordError> {
         let err = |message: String| RecordError {
             path: path.to_path_buf(),

@@ -13,6 +13,7 @@ use bevy_ecs::prelude::*;
 
 use super::messages::{ImpactResult, ResultsRecord, StatsRecord};
 use crate::scene::schema::SymmetryPlane;
+use kerf_systems::solid::{ErodedByCause, ErosionCause};
 
 /// The symmetry planes of the computed part (a resource; none: the whole model).
 #[derive(Resource, Clone, Debug, Default, PartialEq)]
@@ -171,6 +172,7 @@ impl ModelSymmetry {
             }
             b.particles = self.count(b.particles as u64) as usize;
             b.eroded_elements = self.count(b.eroded_elements);
+            self.by_cause(&mut b.eroded_by_cause);
             self.velocity(&mut b.initial_velocity_m_s);
             self.velocity(&mut b.final_velocity_m_s);
         }
@@ -210,6 +212,17 @@ impl ModelSymmetry {
             self.scale(x);
         }
         i.eroded_elements = self.count(i.eroded_elements);
+        if let Some(e) = i.eroded_by_cause.as_mut() {
+            self.by_cause(e);
+        }
+    }
+
+    fn by_cause(&self, e: &mut ErodedByCause) {
+        for cause in ErosionCause::ALL {
+            let t = e.tally_mut(cause);
+            t.elements = self.count(t.elements);
+            self.scale(&mut t.volume_m3);
+        }
     }
 }
 

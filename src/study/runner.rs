@@ -16,6 +16,7 @@ use crate::record::messages::ResultsRecord;
 use crate::scene::SceneFile;
 use crate::scene::schema::Channel;
 use crate::sim::{OutputTarget, SimOptions, Simulation};
+use kerf_systems::solid::ErosionCause;
 
 /// What a finished case leaves in `<dir>/cases/<id>.json`.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -27,6 +28,11 @@ pub struct CaseResult {
     /// level does not take old figures for new ones. Empty in results of older builds.
     #[serde(default)]
     pub case: String,
+    /// The case whose run these results are, when this case is its twin: the same
+    /// settings in another group (the study's 90-degree no-jet case is in groups 2 and 5),
+    /// so the run, deterministic, was made once and its results copied.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub same_as: Option<String>,
     pub results: ResultsRecord,
 }
 
@@ -128,6 +134,68 @@ pub fn finished(opts: &StudyOptions, case: &Case) -> Option<CaseResult> {
     }
 }
 
+/// The cases of the study with the same settings as `case` (itself left out): their runs
+/// are the same run.
+pub fn twins<'a>(study: &'a StudyFile, case: &Case) -> impl Iterator<Item = &'a Case> {
+    // The settings without the case's name (which carries its id).
+    let settings = |c: &Case| {
+        let mut awj = c.case.clone();
+        awj.name.clear();
+        ron::to_string(&awj).expect("an AWJ case serialises")
+    };
+    let key = settings(case);
+    let index = case.index;
+    study
+        .cases
+        .iter()
+        .filter(move |c| c.index != index && settings(c) == key)
+}
+
+/// Whether `case` need not run because a twin earlier in the study runs (or ran) for it.
+pub fn left_to_twin(study: &StudyFile, opts: &StudyOptions, case: &Case) -> bool {
+    twins(study, case).any(|t| t.index < case.index || finished(opts, t).is_some())
+}
+
+/// Gives each unfinished case whose twin has finished a copy of the twin's results (its
+/// own id, group and `same_as`). Returns the number of copies written.
+pub fn copy_twin_results(study: &StudyFile, opts: &StudyOptions) -> Result<usize, KerfError> {
+    let mut copied = 0;
+    for case in &study.cases {
+        if finished(opts, case).is_some() {
+            continue;
+        }
+        let Some((twin, r)) = twins(study, case).find_map(|t| finished(opts, t).map(|r| (t, r)))
+        else {
+            continue;
+        };
+        let copy = CaseResult {
+            id: case.id.clone(),
+            group: case.group.clone(),
+            case: case_key(case),
+            same_as: Some(r.same_as.clone().unwrap_or_else(|| twin.id.clone())),
+            results: r.results,
+        };
+        write_result(&opts.dir, &copy)?;
+        copied += 1;
+    }
+    Ok(copied)
+}
+
+/// Writes a case's results file (by rename, so a reader never sees half of it).
+fn write_result(dir: &Path, result: &CaseResult) -> Result<(), KerfError> {
+    let io = |path: &Path, e: std::io::Error| KerfError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let cases = dir.join("cases");
+    std::fs::create_dir_all(&cases).map_err(|e| io(&cases, e))?;
+    let path = result_path(dir, &result.id);
+    let tmp = path.with_extension("json.partial");
+    let text = serde_json::to_string_pretty(result).expect("results serialise");
+    std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
+    std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))
+}
+
 /// A case as a scene, refused (the case named) when it would not fit in the memory
 /// available: what running a case and sampling it for a cluster both start from.
 pub fn case_scene(study: &StudyFile, case: &Case) -> Result<SceneFile, KerfError> {
@@ -170,19 +238,17 @@ pub fn run_case(
         id: case.id.clone(),
         group: case.group.clone(),
         case: case_key(case),
+        same_as: None,
         results,
     };
-    let path = result_path(&opts.dir, &case.id);
-    let tmp = path.with_extension("json.partial");
-    let text = serde_json::to_string_pretty(&out).expect("results serialise");
-    std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;
-    std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))?;
+    write_result(&opts.dir, &out)?;
     Ok(out)
 }
 
 /// Runs what is not done yet, then writes `results.csv` and the charts. Returns the number
 /// of cases run now and the number finished in all.
 pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize), KerfError> {
+    copy_twin_results(study, opts)?;
     let mut stale = Vec::new();
     let unfinished: Vec<&Case> = study
         .cases
@@ -197,6 +263,7 @@ pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize
             }
             done.is_none()
         })
+        .filter(|c| !left_to_twin(study, opts, c))
         .collect();
     if !stale.is_empty() {
         println!(
@@ -211,18 +278,28 @@ pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize
             if stale.len() > 3 { "; ..." } else { "" }
         );
     }
-    let done_before = study.cases.len() - unfinished.len();
+    let twinned = study
+        .cases
+        .iter()
+        .filter(|c| finished(opts, c).is_none() && left_to_twin(study, opts, c))
+        .count();
+    let done_before = study.cases.len() - unfinished.len() - twinned;
     let pending: Vec<&Case> = unfinished
         .into_iter()
         .take(opts.limit.unwrap_or(usize::MAX))
         .collect();
     println!(
-        "study '{}': {} cases in {} groups; {} finished before, running {} ({} at once, {} thread(s) each), results in {}",
+        "study '{}': {} cases in {} groups; {} finished before, running {}{} ({} at once, {} thread(s) each), results in {}",
         study.study.name,
         study.cases.len(),
         study.study.groups.len(),
         done_before,
         pending.len(),
+        if twinned > 0 {
+            format!(" ({twinned} more are twins of these: same settings, results copied)")
+        } else {
+            String::new()
+        },
         opts.jobs,
         opts.threads,
         opts.dir.display()
@@ -261,11 +338,16 @@ pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize
             });
         }
     });
+    copy_twin_results(study, opts)?;
     let all: Vec<(&Case, CaseResult)> = study
         .cases
         .iter()
         .filter_map(|c| finished(opts, c).map(|r| (c, r)))
         .collect();
+    std::fs::create_dir_all(&opts.dir).map_err(|e| KerfError::Io {
+        path: opts.dir.clone(),
+        message: e.to_string(),
+    })?;
     write_table(&all, &opts.dir.join("results.csv"))?;
     let charts = opts.dir.join("charts");
     std::fs::create_dir_all(&charts).map_err(|e| KerfError::Io {
@@ -477,10 +559,21 @@ const COLUMNS: [ParamKind; 8] = [
 
 /// The results table: one row per finished case, parameters then measurements (SI).
 pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfError> {
-    let mut out = String::from(
+    let by_cause: Vec<String> = ErosionCause::ALL
+        .iter()
+        .flat_map(|c| {
+            [
+                format!("eroded_volume_{}_m3", c.as_str()),
+                format!("eroded_elements_{}", c.as_str()),
+            ]
+        })
+        .collect();
+    let mut out = format!(
         "group,case,vertical_distance_m,radial_position_m,impact_angle_deg,traverse_speed_m_s,pump_pressure_pa,jet,shape,resolution_scale,\
-         status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,rebound_kinetic_energy_j,final_kinetic_energy_j,\
-         crater_depth_m,crater_width_m,impact_shift_m,model,steps,wall_time_s,threads,kerf_commit,kerf_physics\n",
+         status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,{},rebound_kinetic_energy_j,final_kinetic_energy_j,\
+         crater_depth_m,crater_width_m,displaced_volume_m3,pile_up_volume_m3,surface_crater_depth_m,surface_crater_width_m,\
+         surface_crater_width_z_m,surrounding_dent_m,impact_shift_m,model,steps,wall_time_s,threads,kerf_commit,kerf_physics\n",
+        by_cause.join(",")
     );
     for (case, r) in all {
         let mut row = vec![format!("\"{}\"", case.group), case.id.clone()];
@@ -498,10 +591,25 @@ pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfE
         row.push(opt(imp.and_then(|i| i.impact_time_s)));
         row.push(opt(imp.map(|i| i.eroded_volume_m3)));
         row.push(imp.map_or(String::new(), |i| i.eroded_elements.to_string()));
+        // Blank for results of builds that did not book deletions by cause.
+        let causes = imp.and_then(|i| i.eroded_by_cause);
+        for c in ErosionCause::ALL {
+            let t = causes.map(|e| e.tally(c));
+            row.push(opt(t.map(|t| t.volume_m3)));
+            row.push(t.map_or(String::new(), |t| t.elements.to_string()));
+        }
         row.push(opt(imp.and_then(|i| i.rebound_kinetic_energy_j)));
         row.push(opt(imp.map(|i| i.final_kinetic_energy_j)));
         row.push(opt(imp.map(|i| i.crater_depth_m)));
         row.push(opt(imp.map(|i| i.crater_width_m)));
+        // Blank for results of builds that did not read the deformed surface.
+        let surface = imp.and_then(|i| i.surface);
+        row.push(opt(surface.map(|c| c.displaced_volume_m3)));
+        row.push(opt(surface.map(|c| c.pile_up_volume_m3)));
+        row.push(opt(surface.map(|c| c.depth_m)));
+        row.push(opt(surface.map(|c| c.width_m)));
+        row.push(opt(surface.map(|c| c.width_z_m)));
+        row.push(opt(surface.map(|c| c.surrounding_dent_m)));
         row.push(opt(imp.and_then(|i| i.impact_shift_m)));
         row.push(format!("\"{}\"", res.model.replace('"', "'")));
         row.push(res.steps.to_string());

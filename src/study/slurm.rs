@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::runner::{StudyOptions, finished};
+use super::runner::{StudyOptions, finished, left_to_twin};
 use super::{Case, StudyFile};
 use crate::error::KerfError;
 use crate::scene::schema::Channel;
@@ -163,7 +163,7 @@ pub fn write_job(
     let pending: Vec<&Case> = study
         .cases
         .iter()
-        .filter(|c| finished(opts, c).is_none())
+        .filter(|c| finished(opts, c).is_none() && !left_to_twin(study, opts, c))
         .collect();
     if pending.is_empty() {
         println!(

@@ -58,6 +58,14 @@ pub enum ErosionCause {
 }
 
 impl ErosionCause {
+    /// Every cause, in the order of [`ErodedByCause`]'s fields.
+    pub const ALL: [ErosionCause; 4] = [
+        ErosionCause::Damage,
+        ErosionCause::Inverted,
+        ErosionCause::TimeStep,
+        ErosionCause::Distortion,
+    ];
+
     pub fn as_str(self) -> &'static str {
         match self {
             ErosionCause::Damage => "damage",
@@ -65,6 +73,51 @@ impl ErosionCause {
             ErosionCause::TimeStep => "time_step",
             ErosionCause::Distortion => "distortion",
         }
+    }
+}
+
+/// Elements of one cause deleted so far: how many, and their initial volume (m^3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ErosionTally {
+    pub elements: u64,
+    pub volume_m3: f64,
+}
+
+/// A body's deleted elements by why they went: what the eroded volume is made of (damage
+/// is material failure; the other causes are numerical safeguards whose share a user must
+/// see before taking the eroded volume for removed material).
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ErodedByCause {
+    pub damage: ErosionTally,
+    pub inverted: ErosionTally,
+    pub time_step: ErosionTally,
+    pub distortion: ErosionTally,
+}
+
+impl ErodedByCause {
+    pub fn tally_mut(&mut self, cause: ErosionCause) -> &mut ErosionTally {
+        match cause {
+            ErosionCause::Damage => &mut self.damage,
+            ErosionCause::Inverted => &mut self.inverted,
+            ErosionCause::TimeStep => &mut self.time_step,
+            ErosionCause::Distortion => &mut self.distortion,
+        }
+    }
+
+    pub fn tally(&self, cause: ErosionCause) -> ErosionTally {
+        match cause {
+            ErosionCause::Damage => self.damage,
+            ErosionCause::Inverted => self.inverted,
+            ErosionCause::TimeStep => self.time_step,
+            ErosionCause::Distortion => self.distortion,
+        }
+    }
+
+    /// Books one deleted element.
+    pub fn add(&mut self, cause: ErosionCause, volume_m3: f64) {
+        let t = self.tally_mut(cause);
+        t.elements += 1;
+        t.volume_m3 += volume_m3;
     }
 }
 
@@ -329,6 +382,26 @@ pub fn in_slot_order(slots: impl ExactSizeIterator<Item = u32>) -> bool {
 }
 
 impl SolidWorkspace {
+    /// "element 5 of body 'plate'": element slot `e` by its index within its body.
+    pub fn element_label(&self, e: usize) -> String {
+        let body = &self.bodies[self.element_body[e] as usize];
+        format!(
+            "element {} of body '{}'",
+            e - body.elements.start as usize,
+            body.name
+        )
+    }
+
+    /// "node 12 of body 'plate'": node slot `n` by its index within its body.
+    pub fn node_label(&self, n: usize) -> String {
+        let body = &self.bodies[self.node_body[n] as usize];
+        format!(
+            "node {} of body '{}'",
+            n - body.nodes.start as usize,
+            body.name
+        )
+    }
+
     pub fn node_count(&self) -> usize {
         self.node_entity.len()
     }
