@@ -10,9 +10,10 @@
 //! three element layers (a probe in the Record stage, every step), and writes
 //! `<out>_damage.png`, `<out>_plastic_strain.png`, `<out>_triaxiality.png`,
 //! `<out>_strain_rate.png` and `<out>.csv`. Triaxiality is -p / sigma_vm (pressure positive
-//! in compression): below -1/3 the Johnson-Cook damage of the shipped constants stops
-//! (the cut-off of the failure strain), so the chart shows which elements fail in tension
-//! or shear and which never can.
+//! in compression), charted while the element flows plastically (the CSV has every step):
+//! it shows in what state of stress the floor fails. With the Al 7075 constants the
+//! Johnson-Cook failure strain turns negative below -0.570, so whatever fails there fails
+//! through the AWJ case's failure-strain floor.
 
 use std::path::PathBuf;
 
@@ -159,7 +160,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .chain(
             live.iter()
                 .take(3)
-                .map(|&(d, k)| (k, format!("left, damage {d:.2}"))),
+                .map(|&(d, k)| (k, format!("left with damage {d:.2}"))),
         )
         .collect();
     let mut csv = String::from(
@@ -207,6 +208,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     format!("{} ({l})", followed.slots[*k]),
                     followed.history[*k]
                         .iter()
+                        // Triaxiality only while the element flows: the damage grows by
+                        // d(eps_p) / eps_f(triaxiality), so only then does it matter (in
+                        // the elastic dent under the jet's stagnation pressure -p / sigma_vm
+                        // runs to -30 on a small deviator and would fill the chart).
+                        .filter(|s| name != "triaxiality" || s.strain_rate_1_s > 0.0)
                         .map(|s| (s.time_s * 1e6, field(s)))
                         .collect(),
                 )

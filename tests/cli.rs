@@ -47,6 +47,65 @@ fn a_closed_output_pipe_ends_the_command_quietly() {
     assert_eq!(status.code(), Some(0), "{err}");
 }
 
+/// `kerf play --csv` carries the body-on-body contact of each pair, every row as long as
+/// the header.
+#[test]
+fn the_stats_csv_has_the_body_contact_columns() {
+    let rec = out_path("cli_contact_csv");
+    let rec_s = rec.to_str().unwrap();
+    let (code, _, err) = kerf(&[
+        "run",
+        "-q",
+        "scenes/validation/c3_sliding_friction.ron",
+        "--out",
+        rec_s,
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let (code, csv, err) = kerf(&["play", rec_s, "--csv", "-"]);
+    assert_eq!(code, Some(0), "{err}");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let force = header
+        .iter()
+        .position(|h| h.ends_with(".normal_force_n") && h.contains('/'))
+        .unwrap_or_else(|| panic!("no contact column in {header:?}"));
+    let mut peak = 0.0f64;
+    for row in lines {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{row}");
+        if !cells[force].is_empty() {
+            peak = peak.max(cells[force].parse::<f64>().unwrap());
+        }
+    }
+    assert!(
+        peak > 0.0,
+        "the block rests on the plate: {}",
+        header[force]
+    );
+}
+
+/// `kerf run scene | head -1`: the reader goes, the run carries on to a complete recording.
+#[test]
+fn a_run_whose_reader_has_gone_still_finishes_its_recording() {
+    use std::process::{Command, Stdio};
+    let rec = out_path("cli_closed_reader");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_kerf"))
+        .args(["run", "-q", "scenes/validation/s1_bar_impact.ron", "--out"])
+        .arg(&rec)
+        .current_dir(repo())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    let file = kerf::record::reader::RunFile::open(&rec).unwrap();
+    assert_eq!(file.results.expect("the run finished").status, "stopped");
+}
+
 /// Output to a full device (`> /dev/full`, Linux): an error line and code 1, not a panic's
 /// backtrace.
 #[test]
@@ -104,6 +163,25 @@ fn run_then_play_in_every_form() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), file.stats.len() + 1);
     assert!(lines[0].starts_with("step,time_s,dt_s") && lines[0].contains("wall.normal_force_n"));
+    // The columns come from the record's fields: every field is there, with its value.
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let last: Vec<&str> = lines.last().unwrap().split(',').collect();
+    let at = |name: &str| -> f64 {
+        let i = header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+        last[i].parse().unwrap()
+    };
+    let s = file.stats.last().unwrap();
+    assert_eq!(at("kinetic_energy_j"), s.kinetic_energy_j);
+    assert_eq!(at("bar.velocity_m_s[0]"), s.bodies[0].velocity_m_s[0]);
+    assert_eq!(at("bar.eroded_volume_m3"), s.bodies[0].eroded_volume_m3);
+    assert_eq!(
+        at("counts.elements_updated"),
+        s.counts.elements_updated as f64
+    );
+    assert_eq!(at("wall.normal_force_n"), s.walls[0].normal_force_n);
 
     let (code, json, _) = kerf(&["play", rec_s, "--json"]);
     assert_eq!(code, Some(0));

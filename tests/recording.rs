@@ -218,3 +218,152 @@ fn out_path_existing(name: &str) -> std::path::PathBuf {
         .join("kerf-tests")
         .join(format!("{name}.mcap"))
 }
+
+/// What Foxglove's JSON-schema parser takes (the rules its open-source Studio enforces when
+/// it turns a channel's schema into fields): every node has one `type`, a string; an object
+/// lists its `properties`; an array has an `items` schema, and that schema is not an array.
+fn foxglove_rule_breaks(schema: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+    let Some(kind) = schema.get("type") else {
+        out.push(format!("{path}: no type"));
+        return;
+    };
+    let Some(kind) = kind.as_str() else {
+        out.push(format!("{path}: type {kind} is not one type"));
+        return;
+    };
+    match kind {
+        "object" => match schema.get("properties").and_then(|p| p.as_object()) {
+            Some(props) => {
+                for (k, v) in props {
+                    foxglove_rule_breaks(v, &format!("{path}.{k}"), out);
+                }
+            }
+            None => out.push(format!("{path}: object without properties")),
+        },
+        "array" => match schema.get("items") {
+            Some(items) if items.get("type").and_then(|t| t.as_str()) == Some("array") => {
+                out.push(format!("{path}: array of arrays"))
+            }
+            Some(items) => foxglove_rule_breaks(items, &format!("{path}[]"), out),
+            None => out.push(format!("{path}: array without items")),
+        },
+        "string" | "number" | "integer" | "boolean" => {}
+        other => out.push(format!("{path}: type '{other}'")),
+    }
+}
+
+/// Where a message does not match its schema: the declared type of every field present
+/// (fields the schema leaves out are free, as in JSON Schema). A number may be `null`: JSON
+/// has no infinity or NaN, and kerf writes those as null (documented in the schemas).
+fn mismatches(
+    schema: &serde_json::Value,
+    value: &serde_json::Value,
+    path: &str,
+    out: &mut Vec<String>,
+) {
+    use serde_json::Value as V;
+    let kind = schema["type"].as_str().unwrap_or_default();
+    let ok = match (kind, value) {
+        ("object", V::Object(map)) => {
+            if let Some(props) = schema["properties"].as_object() {
+                for (k, v) in map {
+                    if let Some(s) = props.get(k) {
+                        mismatches(s, v, &format!("{path}.{k}"), out);
+                    }
+                }
+            }
+            true
+        }
+        ("array", V::Array(items)) => {
+            for (i, v) in items.iter().enumerate() {
+                mismatches(&schema["items"], v, &format!("{path}[{i}]"), out);
+            }
+            true
+        }
+        ("number", V::Number(_) | V::Null) => true,
+        ("integer", V::Number(n)) => n.is_i64() || n.is_u64(),
+        ("string", V::String(_)) | ("boolean", V::Bool(_)) => true,
+        _ => false,
+    };
+    if !ok && out.len() < 20 {
+        out.push(format!("{path}: {value} is not {kind}"));
+    }
+}
+
+/// Every channel of recordings that carry them all (solids: stats, events, mesh, nodes,
+/// elements, surface, results; water: particles) has a schema Foxglove's parser takes, and
+/// every message matches its schema.
+#[test]
+fn every_channel_parses_as_foxglove_does() {
+    let solid = load_scene(
+        "quickstart.ron",
+        &[(
+            "output: (snapshot_every: 40)",
+            "output: (snapshot_every: 40, channels: [Stats, Events, Mesh, Nodes, Elements, Surface])",
+        )],
+    );
+    let water = load_scene(
+        "validation/f4_water_hammer.ron",
+        &[(
+            "time: (end_time: 1.6e-6)",
+            "time: (end_time: 1.6e-6, max_steps: 60)",
+        )],
+    );
+    // The rules catch what Foxglove refused in recordings of earlier builds.
+    for bad in [
+        r#"{"type":"object","properties":{"body":{"type":["string","null"]}}}"#,
+        r#"{"type":"object","properties":{"bodies":{"type":"array"}}}"#,
+        r#"{"type":"object","properties":{"m":{"type":"array","items":{"type":"array","items":{"type":"number"}}}}}"#,
+    ] {
+        let mut breaks = Vec::new();
+        foxglove_rule_breaks(&serde_json::from_str(bad).unwrap(), "bad", &mut breaks);
+        assert_eq!(breaks.len(), 1, "{bad}: {breaks:?}");
+    }
+    let mut topics = std::collections::BTreeSet::new();
+    for (scene, name) in [(solid, "foxglove_solid"), (water, "foxglove_water")] {
+        let (_, _) = run(scene, name);
+        let bytes = std::fs::read(out_path_existing(name)).unwrap();
+        let mut schemas = std::collections::HashMap::new();
+        for message in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = message.unwrap();
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("every channel has a schema");
+            assert_eq!(schema.encoding, "jsonschema", "{}", m.channel.topic);
+            let parsed = schemas.entry(m.channel.topic.clone()).or_insert_with(|| {
+                let v: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+                let mut breaks = Vec::new();
+                foxglove_rule_breaks(&v, &schema.name, &mut breaks);
+                assert!(breaks.is_empty(), "{}: {breaks:#?}", m.channel.topic);
+                v
+            });
+            let value: serde_json::Value = serde_json::from_slice(&m.data)
+                .unwrap_or_else(|e| panic!("{}: not JSON: {e}", m.channel.topic));
+            let mut wrong = Vec::new();
+            mismatches(parsed, &value, &m.channel.topic, &mut wrong);
+            assert!(wrong.is_empty(), "{wrong:#?}");
+            topics.insert(
+                m.channel
+                    .topic
+                    .split('/')
+                    .nth(1)
+                    .unwrap_or_default()
+                    .to_string(),
+            );
+        }
+    }
+    for t in [
+        "stats",
+        "events",
+        "mesh",
+        "nodes",
+        "elements",
+        "surface",
+        "particles",
+        "results",
+    ] {
+        assert!(topics.contains(t), "no /{t} channel among {topics:?}");
+    }
+}

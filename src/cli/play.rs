@@ -307,7 +307,9 @@ fn argmax(v: &[f64]) -> (usize, f64) {
         })
 }
 
-/// All stats as CSV: the scalar fields, then per body and per wall columns.
+/// All stats as CSV, one column per field of the records (`record::columns`): the run's
+/// scalars, then per body, wall, body pair and fluid. A column that appears later in the
+/// run (a body pair once the broad phase meets it) is blank in the rows before.
 pub fn write_csv(stats: &[StatsRecord], path: &Path) -> Result<(), KerfError> {
     let mut out: Box<dyn Write> = if path.as_os_str() == "-" {
         Box::new(std::io::stdout().lock())
@@ -323,124 +325,36 @@ pub fn write_csv(stats: &[StatsRecord], path: &Path) -> Result<(), KerfError> {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let Some(first) = stats.first() else {
-        return Ok(());
+    let rows: Vec<Vec<(String, serde_json::Value)>> =
+        stats.iter().map(crate::record::columns::leaves).collect();
+    let mut header: Vec<&str> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for (k, _) in rows.iter().flatten() {
+        if seen.insert(k.as_str()) {
+            header.push(k);
+        }
+    }
+    let mut write = || -> std::io::Result<()> {
+        if rows.is_empty() {
+            return Ok(());
+        }
+        writeln!(out, "{}", header.join(","))?;
+        for row in &rows {
+            let by_name: std::collections::HashMap<&str, &serde_json::Value> =
+                row.iter().map(|(k, v)| (k.as_str(), v)).collect();
+            let cells: Vec<String> = header
+                .iter()
+                .map(|h| crate::record::columns::cell(by_name.get(h).copied()))
+                .collect();
+            writeln!(out, "{}", cells.join(","))?;
+        }
+        out.flush()
     };
-    let mut header = vec![
-        "step",
-        "time_s",
-        "dt_s",
-        "stable_dt_s",
-        "kinetic_energy_j",
-        "internal_energy_j",
-        "hourglass_energy_j",
-        "hourglass_mode_energy_j",
-        "contact_energy_j",
-        "external_work_j",
-        "total_energy_j",
-        "energy_balance_error",
-        "max_speed_m_s",
-        "wall_time_s",
-    ]
-    .into_iter()
-    .map(String::from)
-    .collect::<Vec<_>>();
-    for b in &first.bodies {
-        for f in [
-            "kinetic_energy_j",
-            "internal_energy_j",
-            "hourglass_energy_j",
-            "hourglass_ratio",
-            "vx_m_s",
-            "vy_m_s",
-            "vz_m_s",
-            "max_speed_m_s",
-        ] {
-            header.push(format!("{}.{f}", b.name));
-        }
+    match write() {
+        // A reader that stopped early (`kerf play run.mcap --csv - | head`): quietly done.
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe && path.as_os_str() == "-" => Ok(()),
+        r => r.map_err(io),
     }
-    for w in &first.walls {
-        for f in ["normal_force_n", "nodes_in_contact", "max_penetration_m"] {
-            header.push(format!("{}.{f}", w.name));
-        }
-    }
-    const FLUID_COLUMNS: [&str; 11] = [
-        "kinetic_energy_j",
-        "compression_energy_j",
-        "dissipated_energy_j",
-        "max_density_error",
-        "max_pressure_pa",
-        "min_pressure_pa",
-        "neighbours_min",
-        "neighbours_mean",
-        "neighbours_max",
-        "clumped_fraction",
-        "pair_interactions",
-    ];
-    for f in &first.fluids {
-        for c in FLUID_COLUMNS {
-            header.push(format!("{}.{c}", f.name));
-        }
-    }
-    writeln!(out, "{}", header.join(",")).map_err(io)?;
-    for s in stats {
-        let mut row: Vec<String> = vec![s.step.to_string()];
-        for v in [
-            s.time_s,
-            s.dt_s,
-            s.stable_dt_s,
-            s.kinetic_energy_j,
-            s.internal_energy_j,
-            s.hourglass_energy_j,
-            s.hourglass_mode_energy_j,
-            s.contact_energy_j,
-            s.external_work_j,
-            s.total_energy_j,
-            s.energy_balance_error,
-            s.max_speed_m_s,
-            s.wall_time_s,
-        ] {
-            row.push(format!("{v:e}"));
-        }
-        for b in &s.bodies {
-            for v in [
-                b.kinetic_energy_j,
-                b.internal_energy_j,
-                b.hourglass_energy_j,
-                b.hourglass_ratio,
-                b.velocity_m_s[0],
-                b.velocity_m_s[1],
-                b.velocity_m_s[2],
-                b.max_speed_m_s,
-            ] {
-                row.push(format!("{v:e}"));
-            }
-        }
-        for w in &s.walls {
-            row.push(format!("{:e}", w.normal_force_n));
-            row.push(w.nodes_in_contact.to_string());
-            row.push(format!("{:e}", w.max_penetration_m));
-        }
-        for f in &s.fluids {
-            for v in [
-                f.kinetic_energy_j,
-                f.compression_energy_j,
-                f.dissipated_energy_j,
-                f.max_density_error,
-                f.max_pressure_pa,
-                f.min_pressure_pa,
-                f.neighbours_min as f64,
-                f.neighbours_mean,
-                f.neighbours_max as f64,
-                f.clumped_fraction,
-                f.pair_interactions as f64,
-            ] {
-                row.push(format!("{v:e}"));
-            }
-        }
-        writeln!(out, "{}", row.join(",")).map_err(io)?;
-    }
-    out.flush().map_err(io)
 }
 
 /// Where the recorded steps' time went: each stage's mean time per step, its share of

@@ -5,6 +5,16 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::{bytes, thousands};
+
+/// `println!` that lets a closed or failing stdout pass: a run carries on to its recording
+/// when the reader of its output has gone (`kerf run scene | head -3`); the recording and
+/// its summary in `kerf play` are the run's result, the printed lines only its echo.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
 use crate::error::{EXIT_NUMERICAL, KerfError};
 use crate::record::messages::ResultsRecord;
 use crate::scene::SceneFile;
@@ -29,7 +39,7 @@ pub fn run(
         .resource::<crate::record::Recorder>()
         .path()
         .map(|p| p.to_path_buf());
-    println!(
+    say!(
         "kerf {} | scene '{}' ({}) | {} threads",
         crate::KERF_VERSION,
         sim.scene().scene.name,
@@ -38,7 +48,7 @@ pub fn run(
     );
     let whole = crate::record::whole_model::ModelSymmetry::of(&sim.scene().scene);
     if !whole.is_whole() {
-        println!("  {} (the sizes below are the part's)", whole.describe());
+        say!("  {} (the sizes below are the part's)", whole.describe());
     }
     for b in sim.body_reports() {
         let size = match &b.fluid {
@@ -49,9 +59,11 @@ pub fn run(
                 thousands(b.elements)
             ),
         };
-        println!(
+        say!(
             "  {}: {size}, {:.4e} kg of '{}'",
-            b.name, b.mass_kg, b.material
+            b.name,
+            b.mass_kg,
+            b.material
         );
     }
     for a in sim.schedule_report()?.ambiguities {
@@ -111,7 +123,7 @@ pub fn run(
     bar.finish_and_clear();
     print_summary(&results, record_path.as_deref());
     if let Some(peak) = super::peak_resident_bytes() {
-        println!(
+        say!(
             "  memory: peak {} resident (estimated {}, {:+.1}%)",
             bytes(peak),
             bytes(estimate),
@@ -132,8 +144,8 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
     } else {
         0.0
     };
-    println!("{}: {}", r.status, r.reason);
-    println!(
+    say!("{}: {}", r.status, r.reason);
+    say!(
         "  {} steps, {:.4e} s simulated in {:.2} s wall ({:.0} steps/s, {} threads)",
         thousands(r.steps as usize),
         r.end_time_s,
@@ -141,7 +153,7 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
         rate,
         r.threads
     );
-    println!(
+    say!(
         "  energy: kinetic {:.4e} J, internal {:.4e} J, hourglass {:.4e} J; balance error {:+.3}% (largest {:.3}%)",
         r.kinetic_energy_j,
         r.internal_energy_j,
@@ -152,13 +164,20 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
     for b in &r.bodies {
         let v0 = b.initial_velocity_m_s;
         let v = b.final_velocity_m_s;
-        println!(
+        say!(
             "  {}: velocity ({:.4}, {:.4}, {:.4}) m/s, started ({:.4}, {:.4}, {:.4}) m/s; kinetic {:.4e} J",
-            b.name, v[0], v[1], v[2], v0[0], v0[1], v0[2], b.kinetic_energy_j
+            b.name,
+            v[0],
+            v[1],
+            v[2],
+            v0[0],
+            v0[1],
+            v0[2],
+            b.kinetic_energy_j
         );
     }
     for b in r.bodies.iter().filter(|b| b.eroded_elements > 0) {
-        println!(
+        say!(
             "  {}: {} elements eroded, {:.4e} m^3 ({})",
             b.name,
             b.eroded_elements,
@@ -167,7 +186,7 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
         );
     }
     if let Some(i) = &r.impact {
-        println!(
+        say!(
             "  impact of '{}' on '{}': {}; crater {:.1} um deep, {:.1} um wide{}",
             i.projectile,
             i.target,
@@ -189,14 +208,16 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
             (Some(a), None) => format!("in contact since {a:.4e} s"),
             _ => "no contact".into(),
         };
-        println!(
+        say!(
             "  wall '{}' / '{}': {span}, peak normal force {:.4e} N",
-            w.name, w.body, w.peak_normal_force_n
+            w.name,
+            w.body,
+            w.peak_normal_force_n
         );
     }
     for c in &r.contacts {
         let p = c.first_contact_point_m;
-        println!(
+        say!(
             "  contact '{}' / '{}': first at {:.4e} s at ({:.4e}, {:.4e}, {:.4e}) m, last {}, peak normal force {:.4e} N{}",
             c.first,
             c.second,
@@ -228,7 +249,7 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
     }
     if let Some(p) = record {
         let size = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
-        println!(
+        say!(
             "  recording: {} ({}); replay with `kerf play {}` or open it in Foxglove",
             p.display(),
             bytes(size),

@@ -193,10 +193,16 @@ pub struct EventRecord {
     pub time_s: f64,
     pub kind: String,
     pub message: String,
+    // The optional fields are left out when empty, not written as null: Foxglove's schema
+    // parser takes one type per field, so the schema cannot say "string or null".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<String>,
     /// Entity id (`Entity::to_bits`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub entity: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub position_m: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
 }
 
@@ -205,10 +211,61 @@ pub struct EventRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MeshRecord {
     pub body: String,
+    /// Written flat (x0, y0, z0, x1, ...): Foxglove's schema parser takes no arrays of
+    /// arrays. Recordings of older builds, nested, read as well.
+    #[serde(with = "flat")]
     pub initial_positions_m: Vec<[f64; 3]>,
+    /// Eight node indices per element, written flat.
+    #[serde(with = "flat")]
     pub elements: Vec<[u32; 8]>,
-    /// Exterior quads, counter-clockwise seen from outside.
+    /// Exterior quads, counter-clockwise seen from outside; four indices per face, flat.
+    #[serde(with = "flat")]
     pub surface: Vec<[u32; 4]>,
+}
+
+/// Arrays of fixed-size rows written as one flat array, read flat or nested.
+mod flat {
+    use serde::de::{DeserializeOwned, Error as _};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<T: Serialize + Copy, const N: usize, S: Serializer>(
+        rows: &[[T; N]],
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        s.collect_seq(rows.iter().flatten())
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    #[serde(bound(deserialize = "T: DeserializeOwned, [T; N]: DeserializeOwned"))]
+    enum Either<T, const N: usize> {
+        Nested(Vec<[T; N]>),
+        Flat(Vec<T>),
+    }
+
+    pub fn deserialize<'de, T, const N: usize, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Vec<[T; N]>, D::Error>
+    where
+        T: DeserializeOwned + Copy + Default,
+        [T; N]: DeserializeOwned,
+    {
+        match Either::<T, N>::deserialize(d)? {
+            Either::Nested(rows) => Ok(rows),
+            Either::Flat(v) if v.len().is_multiple_of(N) => Ok(v
+                .chunks_exact(N)
+                .map(|c| {
+                    let mut row = [T::default(); N];
+                    row.copy_from_slice(c);
+                    row
+                })
+                .collect()),
+            Either::Flat(v) => Err(D::Error::custom(format!(
+                "{} numbers is not a whole number of rows of {N}",
+                v.len()
+            ))),
+        }
+    }
 }
 
 /// `/results`, once at the end of a run (schema `kerf.Results`).
@@ -256,6 +313,8 @@ pub struct ResultsRecord {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<ContactResult>,
     pub warnings: Vec<String>,
+    /// Absent when the run did not fail.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<FailureRecord>,
     /// The impact measurements (scenes with `impact`).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -11,6 +11,7 @@
 //! attached, and a metadata record "kerf" holds the version, threads and start time.
 //! User systems can log their own JSON channels with [`Recorder::log_json`].
 
+pub mod columns;
 pub mod foxglove;
 pub mod messages;
 pub mod reader;

@@ -1,6 +1,12 @@
 //! JSON Schemas of the channels (MCAP schema encoding `jsonschema`). The `foxglove.*` names
 //! are Foxglove's well-known types, so Foxglove renders those channels in its 3D panel; the
 //! `kerf.*` ones are plotted and tabulated as plain JSON.
+//!
+//! Written within what Foxglove's schema parser takes: one `type` per field (no `null`
+//! unions: an absent value is left out of the message), every array with its `items`, no
+//! arrays of arrays (meshes are written flat). Numbers that are not finite (an infinite
+//! stable step when nothing limits it) are written as JSON `null`, which JSON itself
+//! requires; Foxglove plots them as gaps. Test `every_channel_parses_as_foxglove_does`.
 
 pub const STATS_NAME: &str = "kerf.Stats";
 pub const EVENT_NAME: &str = "kerf.Event";
@@ -10,6 +16,13 @@ pub const POINT_CLOUD_NAME: &str = "foxglove.PointCloud";
 pub const SCENE_UPDATE_NAME: &str = "foxglove.SceneUpdate";
 
 const NUMBER: &str = r#"{"type":"number"}"#;
+const INTEGER: &str = r#"{"type":"integer"}"#;
+const STRING: &str = r#"{"type":"string"}"#;
+
+/// An object of which only the name is declared (the rest is read by `kerf play --json`).
+fn named(title: &str) -> String {
+    object(title, &[("name", STRING.into())])
+}
 
 fn object(title: &str, props: &[(&str, String)]) -> String {
     let body: Vec<String> = props.iter().map(|(k, v)| format!("\"{k}\":{v}")).collect();
@@ -107,13 +120,10 @@ pub fn event() -> String {
             ("time_s", NUMBER.into()),
             ("kind", r#"{"type":"string"}"#.into()),
             ("message", r#"{"type":"string"}"#.into()),
-            ("body", r#"{"type":["string","null"]}"#.into()),
-            ("entity", r#"{"type":["integer","null"]}"#.into()),
-            (
-                "position_m",
-                r#"{"type":["array","null"],"items":{"type":"number"}}"#.into(),
-            ),
-            ("value", r#"{"type":["number","null"]}"#.into()),
+            ("body", r#"{"type":"string"}"#.into()),
+            ("entity", r#"{"type":"integer"}"#.into()),
+            ("position_m", vec3()),
+            ("value", NUMBER.into()),
         ],
     )
 }
@@ -123,9 +133,10 @@ pub fn mesh() -> String {
         MESH_NAME,
         &[
             ("body", r#"{"type":"string"}"#.into()),
-            ("initial_positions_m", array(&vec3())),
-            ("elements", array(&array(r#"{"type":"integer"}"#))),
-            ("surface", array(&array(r#"{"type":"integer"}"#))),
+            // Flat: x0, y0, z0, x1, ...; eight node indices per element; four per face.
+            ("initial_positions_m", array(NUMBER)),
+            ("elements", array(r#"{"type":"integer"}"#)),
+            ("surface", array(r#"{"type":"integer"}"#)),
         ],
     )
 }
@@ -144,10 +155,39 @@ pub fn results() -> String {
             ("steps", r#"{"type":"integer"}"#.into()),
             ("end_time_s", NUMBER.into()),
             ("wall_time_s", NUMBER.into()),
-            ("bodies", r#"{"type":"array"}"#.into()),
-            ("walls", r#"{"type":"array"}"#.into()),
-            ("warnings", array(r#"{"type":"string"}"#)),
-            ("failure", r#"{"type":["object","null"]}"#.into()),
+            ("bodies", array(&named("body"))),
+            ("walls", array(&named("wall"))),
+            (
+                "contacts",
+                array(&object(
+                    "contact",
+                    &[("first", STRING.into()), ("second", STRING.into())],
+                )),
+            ),
+            ("warnings", array(STRING)),
+            // Absent unless the run failed, and the impact unless the scene measures one.
+            (
+                "failure",
+                object(
+                    "failure",
+                    &[
+                        ("kind", STRING.into()),
+                        ("step", INTEGER.into()),
+                        ("message", STRING.into()),
+                    ],
+                ),
+            ),
+            (
+                "impact",
+                object(
+                    "impact",
+                    &[
+                        ("projectile", STRING.into()),
+                        ("target", STRING.into()),
+                        ("eroded_volume_m3", NUMBER.into()),
+                    ],
+                ),
+            ),
         ],
     )
 }
@@ -241,7 +281,8 @@ pub fn scene_update() -> String {
             ("value", r#"{"type":"string"}"#.into()),
         ],
     );
-    let empty = r#"{"type":"array"}"#.to_string();
+    // Primitive lists kerf leaves empty: arrays of objects, declared without fields.
+    let empty = array(&object("primitive", &[]));
     let entity = object(
         "entity",
         &[
@@ -264,7 +305,17 @@ pub fn scene_update() -> String {
     object(
         SCENE_UPDATE_NAME,
         &[
-            ("deletions", r#"{"type":"array"}"#.into()),
+            (
+                "deletions",
+                array(&object(
+                    "deletion",
+                    &[
+                        ("timestamp", time()),
+                        ("type", INTEGER.into()),
+                        ("id", STRING.into()),
+                    ],
+                )),
+            ),
             ("entities", array(&entity)),
         ],
     )
