@@ -50,6 +50,19 @@ pub struct TimeStepLimit {
     pub source: &'static str,
     pub entity: Option<Entity>,
     pub body: Option<String>,
+    /// The element's or particle's index within its body (what messages name).
+    pub index: Option<u32>,
+}
+
+impl TimeStepLimit {
+    /// "hex8 element 66 of body 'plate'", or the source alone.
+    pub fn describe(&self) -> String {
+        match (&self.body, self.index) {
+            (Some(b), Some(i)) => format!("{} {i} of body '{b}'", self.source),
+            (Some(b), None) => format!("{} of body '{b}'", self.source),
+            _ => self.source.to_string(),
+        }
+    }
 }
 
 /// Stable-step bounds collected during a step; the smallest one wins.

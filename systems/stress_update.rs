@@ -124,6 +124,7 @@ pub fn hex8_stress_update(
                 source: "hex8 element",
                 entity: Some(ws.element_entity[e as usize]),
                 body: Some(body.name.clone()),
+                index: Some(e - body.elements.start),
             });
         }
     }

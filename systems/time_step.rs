@@ -38,10 +38,7 @@ pub fn choose_time_step(
         }
         return;
     };
-    let where_ = match (&limit.body, limit.entity) {
-        (Some(b), Some(e)) => format!("{} {e} of body '{b}'", limit.source),
-        _ => limit.source.to_string(),
-    };
+    let where_ = limit.describe();
     if !(limit.stable_dt_s > TIME_STEP_FLOOR_S) {
         failure.raise(NumericalFailure {
             kind: FailureKind::TimeStepCollapse,

@@ -47,20 +47,20 @@ fn a_closed_output_pipe_ends_the_command_quietly() {
     assert_eq!(status.code(), Some(0), "{err}");
 }
 
+/// `kerf run -q SCENE --out REC`, which must succeed; its standard output.
+fn run_quietly(scene: &str, rec: &str) -> String {
+    let (code, out, err) = kerf(&["run", "-q", scene, "--out", rec]);
+    assert_eq!(code, Some(0), "{err}");
+    out
+}
+
 /// `kerf play --csv` carries the body-on-body contact of each pair, every row as long as
 /// the header.
 #[test]
 fn the_stats_csv_has_the_body_contact_columns() {
     let rec = out_path("cli_contact_csv");
     let rec_s = rec.to_str().unwrap();
-    let (code, _, err) = kerf(&[
-        "run",
-        "-q",
-        "scenes/validation/c3_sliding_friction.ron",
-        "--out",
-        rec_s,
-    ]);
-    assert_eq!(code, Some(0), "{err}");
+    run_quietly("scenes/validation/c3_sliding_friction.ron", rec_s);
     let (code, csv, err) = kerf(&["play", rec_s, "--csv", "-"]);
     assert_eq!(code, Some(0), "{err}");
     let mut lines = csv.lines();
@@ -132,14 +132,7 @@ fn a_full_output_device_is_an_error_not_a_panic() {
 fn run_then_play_in_every_form() {
     let rec = out_path("cli_run");
     let rec_s = rec.to_str().unwrap();
-    let (code, out, err) = kerf(&[
-        "run",
-        "-q",
-        "scenes/validation/s1_bar_impact.ron",
-        "--out",
-        rec_s,
-    ]);
-    assert_eq!(code, Some(0), "{err}");
+    let out = run_quietly("scenes/validation/s1_bar_impact.ron", rec_s);
     assert!(
         out.contains("stopped: body 'bar' left contact") && out.contains("recording:"),
         "{out}"

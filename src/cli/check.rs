@@ -103,6 +103,16 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
         .min_by(|a, b| a.0.total_cmp(&b.0));
     match sim.initial_stable_time_step() {
         Some((dt, entity, body)) => {
+            // By its index in the body, as a user counts, not by its ECS id.
+            let element = sim
+                .world()
+                .get::<kerf_systems::components::ElementSlot>(entity)
+                .map(|s| {
+                    sim.world()
+                        .resource::<kerf_systems::solid::SolidWorkspace>()
+                        .element_label(s.0 as usize)
+                })
+                .unwrap_or_else(|| format!("an element of '{body}'"));
             if let Some((fdt, fluid)) = &fluid_dt {
                 println!(
                     "SPH acoustic limit {fdt:.4e} s (fluid '{fluid}', initial state): the run takes the smaller step"
@@ -113,7 +123,7 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
                 .unwrap_or(time.safety_factor * dt)
                 .min(fluid_dt.as_ref().map_or(f64::INFINITY, |f| f.0));
             println!(
-                "time step: stable {:.4e} s (element {entity} of '{body}'), used {:.4e} s{}",
+                "time step: stable {:.4e} s ({element}), used {:.4e} s{}",
                 dt,
                 used,
                 if time.fixed_dt.is_some() {

@@ -69,19 +69,27 @@ pub fn mirror_images(
     }
 }
 
+/// A target's top surface as the crater measurements read it: node positions now and at the
+/// start (indexed by node slot), the current exterior faces, the initial top plane's height
+/// and the top face's initial x and z bounds (min x, max x, min z, max z).
+#[derive(Clone, Copy, Debug)]
+pub struct TopSurface<'a> {
+    pub positions: &'a [DVec3],
+    pub initial: &'a [DVec3],
+    pub faces: &'a [[u32; 4]],
+    pub surface_y: f64,
+    pub outline: [f64; 4],
+}
+
 /// Measures the crater about `impact` (its x and z) with columns of width `bin`.
-/// `positions` and `initial` are indexed by node slot; `faces` are the target's current
-/// exterior faces; `outline` the top face's initial x and z bounds (min x, max x, min z,
-/// max z).
-pub fn crater(
-    positions: &[DVec3],
-    initial: &[DVec3],
-    faces: &[[u32; 4]],
-    surface_y: f64,
-    outline: [f64; 4],
-    impact: DVec3,
-    bin: f64,
-) -> Crater {
+pub fn crater(top: &TopSurface, impact: DVec3, bin: f64) -> Crater {
+    let TopSurface {
+        positions,
+        initial,
+        faces,
+        surface_y,
+        outline,
+    } = *top;
     let tol = 1e-6 * bin;
     let mut on_surface = vec![false; positions.len()];
     for f in faces {
@@ -173,15 +181,14 @@ mod tests {
             }
         }
         let faces = m.exterior_faces();
-        let c = crater(
-            &m.nodes,
-            &initial,
-            &faces,
-            0.0,
-            [-1e-3, 1e-3, -1e-3, 1e-3],
-            DVec3::new(0.1e-3, 0.0, 0.0),
-            0.1e-3,
-        );
+        let top = TopSurface {
+            positions: &m.nodes,
+            initial: &initial,
+            faces: &faces,
+            surface_y: 0.0,
+            outline: [-1e-3, 1e-3, -1e-3, 1e-3],
+        };
+        let c = crater(&top, DVec3::new(0.1e-3, 0.0, 0.0), 0.1e-3);
         assert!((c.depth_m - 0.2e-3).abs() < 1e-12, "{c:?}");
         // Bins deeper than half the depth (0.1 mm): |x - 0.1| <= 0.1 mm, three columns.
         assert!((c.width_m - 0.3e-3).abs() < 1e-12, "{c:?}");
@@ -203,15 +210,15 @@ mod tests {
             None,
             1.2,
         );
-        let c = crater(
-            &m.nodes,
-            &m.nodes,
-            &m.exterior_faces(),
-            0.0,
-            [-1e-3, 1e-3, -1e-3, 1e-3],
-            DVec3::ZERO,
-            0.1e-3,
-        );
+        let faces = m.exterior_faces();
+        let top = TopSurface {
+            positions: &m.nodes,
+            initial: &m.nodes,
+            faces: &faces,
+            surface_y: 0.0,
+            outline: [-1e-3, 1e-3, -1e-3, 1e-3],
+        };
+        let c = crater(&top, DVec3::ZERO, 0.1e-3);
         assert_eq!((c.depth_m, c.width_m), (0.0, 0.0));
     }
 }

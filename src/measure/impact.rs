@@ -293,22 +293,17 @@ pub fn impact_result(world: &mut World) -> Option<ImpactResult> {
             .collect();
         crater::mirror_images(&mut positions, &mut initial, &mut faces, &planes);
     }
-    let c = crater(
-        &positions,
-        &initial,
-        &faces,
-        tracker.surface_y,
-        tracker.outline,
-        centre,
-        tracker.bin_m,
-    );
+    let top = crater::TopSurface {
+        positions: &positions,
+        initial: &initial,
+        faces: &faces,
+        surface_y: tracker.surface_y,
+        outline: tracker.outline,
+    };
+    let c = crater(&top, centre, tracker.bin_m);
     let surface = (tracker.projectile_size_m > 0.0).then(|| {
         super::surface_crater(
-            &positions,
-            &initial,
-            &faces,
-            tracker.surface_y,
-            tracker.outline,
+            &top,
             centre,
             2.0 * tracker.projectile_size_m,
             0.25 * tracker.bin_m,

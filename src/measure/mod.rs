@@ -8,6 +8,6 @@ pub mod crater;
 pub mod impact;
 pub mod surface;
 
-pub use crater::{Crater, crater};
+pub use crater::{Crater, TopSurface, crater};
 pub use impact::{ImpactTracker, add_to_schedule, impact_result};
 pub use surface::{SurfaceCrater, surface_crater};

@@ -26,6 +26,8 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use super::crater::TopSurface;
+
 /// The crater from the interpolated surface (m, m^3).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SurfaceCrater {
@@ -206,21 +208,18 @@ fn width_at(depths: &[f64], step: f64, threshold: f64) -> f64 {
     (crossing(1) - crossing(-1)) * step
 }
 
-/// Measures the crater about `impact` on the surface made by `faces` (see the module
-/// notes). `step` is the sampling interval of the sections (a fraction of the element
-/// size); `radius` the disc's.
-#[allow(clippy::too_many_arguments)]
-pub fn surface_crater(
-    positions: &[DVec3],
-    initial: &[DVec3],
-    faces: &[[u32; 4]],
-    surface_y: f64,
-    outline: [f64; 4],
-    impact: DVec3,
-    radius: f64,
-    step: f64,
-) -> SurfaceCrater {
-    let tris = top_triangles(positions, initial, faces, outline, surface_y);
+/// Measures the crater about `impact` on the top surface (see the module notes). `step` is
+/// the sampling interval of the sections (a fraction of the element size); `radius` the
+/// disc's.
+pub fn surface_crater(top: &TopSurface, impact: DVec3, radius: f64, step: f64) -> SurfaceCrater {
+    let surface_y = top.surface_y;
+    let tris = top_triangles(
+        top.positions,
+        top.initial,
+        top.faces,
+        top.outline,
+        surface_y,
+    );
     let r2 = radius * radius;
     let mut c = SurfaceCrater {
         radius_m: radius,
@@ -283,13 +282,19 @@ mod tests {
         )
     }
 
-    fn measure(nodes: &[DVec3], initial: &[DVec3], faces: &[[u32; 4]]) -> SurfaceCrater {
-        surface_crater(
-            nodes,
+    fn top<'a>(nodes: &'a [DVec3], initial: &'a [DVec3], faces: &'a [[u32; 4]]) -> TopSurface<'a> {
+        TopSurface {
+            positions: nodes,
             initial,
             faces,
-            0.0,
-            [-0.5e-3, 0.5e-3, -0.5e-3, 0.5e-3],
+            surface_y: 0.0,
+            outline: [-0.5e-3, 0.5e-3, -0.5e-3, 0.5e-3],
+        }
+    }
+
+    fn measure(nodes: &[DVec3], initial: &[DVec3], faces: &[[u32; 4]]) -> SurfaceCrater {
+        surface_crater(
+            &top(nodes, initial, faces),
             DVec3::new(0.1e-3, 0.0, 0.0),
             0.35e-3,
             5e-6,
@@ -364,16 +369,7 @@ mod tests {
             }
         };
         let whole = |m: &crate::mesh::HexMesh, initial: &[DVec3], faces: &[[u32; 4]]| {
-            surface_crater(
-                &m.nodes,
-                initial,
-                faces,
-                0.0,
-                [-0.5e-3, 0.5e-3, -0.5e-3, 0.5e-3],
-                DVec3::ZERO,
-                0.35e-3,
-                5e-6,
-            )
+            surface_crater(&top(&m.nodes, initial, faces), DVec3::ZERO, 0.35e-3, 5e-6)
         };
         let mut full = plate();
         let initial = full.nodes.clone();

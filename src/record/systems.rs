@@ -96,12 +96,7 @@ pub fn stats_record(
         time_s: clock.time_s,
         dt_s: clock.dt_prev_s,
         stable_dt_s: governing.map_or(f64::INFINITY, |l| l.stable_dt_s),
-        dt_limited_by: governing
-            .map(|l| match (&l.body, l.entity) {
-                (Some(b), Some(e)) => format!("{} {e} ({b})", l.source),
-                _ => l.source.to_string(),
-            })
-            .unwrap_or_default(),
+        dt_limited_by: governing.map(|l| l.describe()).unwrap_or_default(),
         kinetic_energy_j: report.kinetic_j,
         internal_energy_j: report.internal_j,
         hourglass_energy_j: report.hourglass_j,

@@ -253,6 +253,7 @@ pub fn kernel_sums(
                 source,
                 entity: Some(ws.particle_entity[slot]),
                 body: Some(ws.fluid_of_slot(slot).name.clone()),
+                index: Some(slot as u32 - ws.fluid_of_slot(slot).particles.start),
             });
         }
     }
