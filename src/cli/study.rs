@@ -15,6 +15,7 @@ use crate::study::runner::{StudyOptions, run_study};
 /// `kerf study FILE [options]`.
 #[derive(clap::Args, Debug)]
 pub struct StudyArgs {
+    /// Study file (`Study(..)`, RON), e.g. scenes/awj/study.ron.
     pub file: PathBuf,
     /// Output folder (default runs/<study file stem>).
     #[arg(long)]

@@ -449,19 +449,21 @@ fn param_label(k: ParamKind) -> &'static str {
 }
 
 /// The chart's lines from the finished cases.
-pub fn render_chart(chart: &Chart, all: &[(&Case, CaseResult)]) -> crate::plot::Canvas {
-    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
-    for (case, r) in all {
-        if !chart.groups.contains(&case.group) {
-            continue;
-        }
-        let keep = chart
+/// Whether a finished case is drawn on a chart: one of its groups, through its filter, and
+/// not failed (a failed run's figures are where it stopped, not an answer: the table keeps
+/// it with status "failed", the charts leave it out).
+fn charted(chart: &Chart, case: &Case, r: &CaseResult) -> bool {
+    chart.groups.contains(&case.group)
+        && r.results.status != "failed"
+        && chart
             .filter
             .iter()
-            .all(|p| p.value() == value(&case.case, p.kind()));
-        if !keep {
-            continue;
-        }
+            .all(|p| p.value() == value(&case.case, p.kind()))
+}
+
+pub fn render_chart(chart: &Chart, all: &[(&Case, CaseResult)]) -> crate::plot::Canvas {
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for (case, r) in all.iter().filter(|(c, r)| charted(chart, c, r)) {
         let Some(x) = value(&case.case, chart.x).number() else {
             continue;
         };
@@ -506,7 +508,7 @@ fn caption(chart: &Chart, all: &[(&Case, CaseResult)]) -> String {
             list.push(item);
         }
     };
-    for (case, r) in all.iter().filter(|(c, _)| chart.groups.contains(&c.group)) {
+    for (case, r) in all.iter().filter(|(c, r)| charted(chart, c, r)) {
         n += 1;
         let k = case.case.resolution_scale;
         let um = |m: f64| crate::plot::tick_label(m * k * 1e6);
