@@ -24,27 +24,25 @@ fn check_describes_the_run() {
 /// quietly with code 0, not with a broken-pipe panic and its backtrace.
 #[test]
 fn a_closed_output_pipe_ends_the_command_quietly() {
-    use std::io::Read;
+    // Closed before kerf has printed anything: checking the reference case takes seconds.
+    let out = with_stdout_closed(&["check", "scenes/awj/default.ron"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
+}
+
+/// Runs kerf with its standard output closed at once (a reader that went away).
+fn with_stdout_closed(args: &[&str]) -> std::process::Output {
     use std::process::{Command, Stdio};
     let mut child = Command::new(env!("CARGO_BIN_EXE_kerf"))
-        .args(["check", "scenes/awj/default.ron"])
+        .args(args)
         .current_dir(repo())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Closed before kerf has printed anything: checking the reference case takes seconds.
     drop(child.stdout.take());
-    let mut err = String::new();
-    child
-        .stderr
-        .take()
-        .unwrap()
-        .read_to_string(&mut err)
-        .unwrap();
-    let status = child.wait().unwrap();
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(status.code(), Some(0), "{err}");
+    child.wait_with_output().unwrap()
 }
 
 /// `kerf run -q SCENE --out REC`, which must succeed; its standard output.
@@ -87,18 +85,15 @@ fn the_stats_csv_has_the_body_contact_columns() {
 /// `kerf run scene | head -1`: the reader goes, the run carries on to a complete recording.
 #[test]
 fn a_run_whose_reader_has_gone_still_finishes_its_recording() {
-    use std::process::{Command, Stdio};
     let rec = out_path("cli_closed_reader");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_kerf"))
-        .args(["run", "-q", "scenes/validation/s1_bar_impact.ron", "--out"])
-        .arg(&rec)
-        .current_dir(repo())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
+    let rec_s = rec.to_str().unwrap();
+    let out = with_stdout_closed(&[
+        "run",
+        "-q",
+        "scenes/validation/s1_bar_impact.ron",
+        "--out",
+        rec_s,
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(out.status.code(), Some(0), "{err}");
