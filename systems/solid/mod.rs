@@ -105,12 +105,9 @@ impl ErodedByCause {
     }
 
     pub fn tally(&self, cause: ErosionCause) -> ErosionTally {
-        match cause {
-            ErosionCause::Damage => self.damage,
-            ErosionCause::Inverted => self.inverted,
-            ErosionCause::TimeStep => self.time_step,
-            ErosionCause::Distortion => self.distortion,
-        }
+        // The cause-to-field map lives in `tally_mut` alone (the struct is Copy).
+        let mut copy = *self;
+        *copy.tally_mut(cause)
     }
 
     /// Books one deleted element.
