@@ -201,6 +201,9 @@ pub fn print_summary(r: &ResultsRecord, record: Option<&Path>) {
                 c.radius_m * 1e6
             ))
         );
+        if let (Some(e), Some(rule)) = (i.rebound_kinetic_energy_j, i.rebound_rule) {
+            say!("  rebound: {e:.4e} J ({})", rule.as_str().replace('_', " "));
+        }
     }
     for w in &r.walls {
         let span = match (w.first_contact_s, w.contact_end_s) {

@@ -8,9 +8,13 @@
 //!   and where the straight initial path would have met the top face: the projectile's
 //!   lowest node moved along its initial velocity to `y = surface_y`.
 //! - Rebound: the projectile out of contact with the target for `rebound_delay` and moving
-//!   away (+y); its kinetic energy then is the rebound kinetic energy.
+//!   away (+y); its kinetic energy then is the rebound kinetic energy. Whichever rule ends
+//!   the run, a projectile moving away at its end has rebounded: at settling (its kinetic
+//!   energy then known to `tolerance` of the impact kinetic energy) or, out of contact, at
+//!   the maximum time ([`ReboundRule`]).
 //! - Settled: after first contact, the projectile's kinetic energy has changed by less than
-//!   `tolerance` of its impact kinetic energy over the last `window` seconds.
+//!   `tolerance` of its impact kinetic energy over the last `window` seconds, and it is not
+//!   moving into the target (-y) with more than `tolerance` of that energy.
 
 use std::collections::VecDeque;
 
@@ -24,7 +28,7 @@ use kerf_systems::resources::{EventLog, SimClock, SimEvent};
 use kerf_systems::solid::SolidWorkspace;
 
 use super::crater;
-use crate::record::messages::ImpactResult;
+use crate::record::messages::{ImpactResult, ReboundRule};
 
 /// The impact being followed (a resource, present when the scene asks for `impact`).
 #[derive(Resource, Clone, Debug)]
@@ -250,7 +254,12 @@ pub fn track_impact(
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (_, k)| {
                 (lo.min(*k), hi.max(*k))
             });
-        if hi - lo < tolerance * imp.kinetic_energy_j {
+        // A projectile still moving into the target with more than the tolerance of its
+        // impact energy has not settled, however steady its energy: it is flying free
+        // through the hole its erosion opened, or towards the floor after a graze, and
+        // will strike again.
+        let going_in = velocity.y < 0.0 && ke >= tolerance * imp.kinetic_energy_j;
+        if hi - lo < tolerance * imp.kinetic_energy_j && !going_in {
             tracker.settled_at_s = Some(t);
         }
     }
@@ -314,7 +323,7 @@ pub fn impact_result(world: &mut World) -> Option<ImpactResult> {
         let d = i.point - tracker.predicted_point;
         (d.x * d.x + d.z * d.z).sqrt()
     });
-    Some(ImpactResult {
+    let mut result = ImpactResult {
         projectile: tracker.projectile.clone(),
         target: tracker.target.clone(),
         impact_time_s: tracker.impact.map(|i| i.time_s),
@@ -327,6 +336,7 @@ pub fn impact_result(world: &mut World) -> Option<ImpactResult> {
         rebound_time_s: tracker.rebound.map(|r| r.time_s),
         rebound_velocity_m_s: tracker.rebound.map(|r| r.velocity.to_array()),
         rebound_kinetic_energy_j: tracker.rebound.map(|r| r.kinetic_energy_j),
+        rebound_rule: tracker.rebound.map(|_| ReboundRule::LeftContact),
         settled_time_s: tracker.settled_at_s,
         final_velocity_m_s: v.to_array(),
         final_kinetic_energy_j: 0.5 * projectile.mass_kg * v.length_squared(),
@@ -338,5 +348,11 @@ pub fn impact_result(world: &mut World) -> Option<ImpactResult> {
         crater_width_z_m: c.width_z_m,
         crater_profile_m: c.profile,
         surface,
-    })
+    };
+    result.complete_rebound();
+    if result.rebound_time_s.is_none() && tracker.left_at_s.is_some() && v.y > 0.0 {
+        let end = world.resource::<SimClock>().time_s;
+        result.take_final_as_rebound(Some(end), ReboundRule::RunEnd);
+    }
+    Some(result)
 }

@@ -340,6 +340,10 @@ pub struct ImpactResult {
     pub rebound_time_s: Option<f64>,
     pub rebound_velocity_m_s: Option<[f64; 3]>,
     pub rebound_kinetic_energy_j: Option<f64>,
+    /// Which rule took the rebound (absent without a rebound, and in records of older
+    /// builds, whose rebounds were all `LeftContact`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rebound_rule: Option<ReboundRule>,
     /// When the kinetic energy settled after contact (the stop rule's other ending).
     pub settled_time_s: Option<f64>,
     pub final_velocity_m_s: [f64; 3],
@@ -360,6 +364,63 @@ pub struct ImpactResult {
     /// and widths (absent in records of older builds).
     #[serde(default)]
     pub surface: Option<SurfaceCrater>,
+}
+
+/// How a rebound was recognised. Whichever rule ends the run, a projectile moving away
+/// from the target (+y) at the end has rebounded (issue 19: the settled rule used to end
+/// runs before the rebound rule could fire, leaving the rebound empty).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReboundRule {
+    /// Out of contact with the target for the rebound delay, moving away: the `rebound`
+    /// event.
+    LeftContact,
+    /// Its kinetic energy settled while it moved away (it may still graze the target): the
+    /// rebound energy is then known to the settle tolerance times the impact kinetic
+    /// energy, since that bounds what the contact still exchanged over the window.
+    Settled,
+    /// Out of contact and moving away when the run reached its maximum time, for less than
+    /// the rebound delay.
+    RunEnd,
+}
+
+impl ReboundRule {
+    /// The name in results files and the study table.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ReboundRule::LeftContact => "left_contact",
+            ReboundRule::Settled => "settled",
+            ReboundRule::RunEnd => "run_end",
+        }
+    }
+}
+
+impl ImpactResult {
+    /// Takes the projectile's final state as its rebound when the run ended with the
+    /// kinetic energy settled and the projectile moving away, and no rebound was taken
+    /// before (and names the rule of a rebound that records of older builds took). The final state is the state at settling, since settling ends the run.
+    /// Applied when a run closes and when a study reads results of older builds, so both
+    /// give the same figures.
+    pub fn complete_rebound(&mut self) {
+        if self.rebound_time_s.is_some() && self.rebound_rule.is_none() {
+            // Records of older builds: only the rebound event took rebounds then.
+            self.rebound_rule = Some(ReboundRule::LeftContact);
+        }
+        if self.rebound_time_s.is_none()
+            && self.settled_time_s.is_some()
+            && self.final_velocity_m_s[1] > 0.0
+        {
+            self.take_final_as_rebound(self.settled_time_s, ReboundRule::Settled);
+        }
+    }
+
+    /// The final velocity and kinetic energy as the rebound, at `time_s`.
+    pub fn take_final_as_rebound(&mut self, time_s: Option<f64>, rule: ReboundRule) {
+        self.rebound_time_s = time_s;
+        self.rebound_velocity_m_s = Some(self.final_velocity_m_s);
+        self.rebound_kinetic_energy_j = Some(self.final_kinetic_energy_j);
+        self.rebound_rule = Some(rule);
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -504,5 +565,38 @@ mod tests {
         assert_eq!(utc_string(0), "1970-01-01T00:00:00Z");
         assert_eq!(utc_string(1_798_761_600), "2027-01-01T00:00:00Z");
         assert_eq!(utc_string(951_782_400 + 3661), "2000-02-29T01:01:01Z");
+    }
+
+    /// An impact result of an older build, settled at `settled` with the final upward
+    /// velocity `vy` and no rebound.
+    fn settled_result(settled: Option<f64>, vy: f64) -> ImpactResult {
+        let settled = settled.map_or("null".to_string(), |t| t.to_string());
+        serde_json::from_str(&format!(
+            r#"{{"projectile": "abrasive", "target": "workpiece", "predicted_point_m": [0, 0, 0],
+                "settled_time_s": {settled}, "final_velocity_m_s": [3.0, {vy}, 0.0],
+                "final_kinetic_energy_j": 2.5e-5, "eroded_elements": 0, "eroded_volume_m3": 0.0,
+                "crater_depth_m": 0.0, "crater_width_m": 0.0, "crater_width_z_m": 0.0,
+                "crater_profile_m": []}}"#
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn a_settled_projectile_moving_away_has_rebounded() {
+        let mut away = settled_result(Some(1.5e-6), 40.0);
+        away.complete_rebound();
+        assert_eq!(away.rebound_time_s, Some(1.5e-6));
+        assert_eq!(away.rebound_velocity_m_s, Some([3.0, 40.0, 0.0]));
+        assert_eq!(away.rebound_kinetic_energy_j, Some(2.5e-5));
+        assert_eq!(away.rebound_rule, Some(ReboundRule::Settled));
+        let json = serde_json::to_string(&away).unwrap();
+        assert!(json.contains(r#""rebound_rule":"settled""#), "{json}");
+        // Moving into the target (pressed by the jet), or not settled: no rebound.
+        for (settled, vy) in [(Some(1.5e-6), -40.0), (None, 40.0)] {
+            let mut r = settled_result(settled, vy);
+            r.complete_rebound();
+            assert_eq!(r.rebound_kinetic_energy_j, None);
+            assert_eq!(r.rebound_rule, None);
+        }
     }
 }

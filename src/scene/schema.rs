@@ -882,7 +882,8 @@ pub enum StopRule {
     /// With `impact` measurements: stop once the projectile has rebounded (out of contact
     /// with the target for `rebound_delay` s, moving away) or, after first contact, its
     /// kinetic energy has changed by less than `tolerance` (of its impact kinetic energy)
-    /// over the last `window` s.
+    /// over the last `window` s while it is not moving into the target (-y) with more than
+    /// `tolerance` of that energy. A projectile moving away when the run ends has rebounded.
     ImpactOver {
         rebound_delay: f64,
         window: f64,

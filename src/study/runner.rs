@@ -120,7 +120,12 @@ pub fn result_path(dir: &Path, id: &str) -> PathBuf {
 /// Reads a case's results file if there is one (whether or not it still stands).
 pub fn result_file(dir: &Path, id: &str) -> Option<CaseResult> {
     let text = std::fs::read_to_string(result_path(dir, id)).ok()?;
-    serde_json::from_str(&text).ok()
+    let mut r: CaseResult = serde_json::from_str(&text).ok()?;
+    // Results of builds before the settled rebound get it by the same rule.
+    if let Some(i) = r.results.impact.as_mut() {
+        i.complete_rebound();
+    }
+    Some(r)
 }
 
 /// A case's results if it has finished with this case's settings and (unless the options
@@ -572,7 +577,7 @@ pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfE
         .collect();
     let mut out = format!(
         "group,case,vertical_distance_m,radial_position_m,impact_angle_deg,traverse_speed_m_s,pump_pressure_pa,jet,shape,resolution_scale,\
-         status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,{},rebound_kinetic_energy_j,final_kinetic_energy_j,\
+         status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,{},rebound_kinetic_energy_j,rebound_rule,final_kinetic_energy_j,\
          crater_depth_m,crater_width_m,displaced_volume_m3,pile_up_volume_m3,surface_crater_depth_m,surface_crater_width_m,\
          surface_crater_width_z_m,surrounding_dent_m,impact_shift_m,model,steps,wall_time_s,threads,kerf_commit,kerf_physics\n",
         by_cause.join(",")
@@ -601,6 +606,10 @@ pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfE
             row.push(t.map_or(String::new(), |t| t.elements.to_string()));
         }
         row.push(opt(imp.and_then(|i| i.rebound_kinetic_energy_j)));
+        row.push(
+            imp.and_then(|i| i.rebound_rule)
+                .map_or(String::new(), |r| r.as_str().into()),
+        );
         row.push(opt(imp.map(|i| i.final_kinetic_energy_j)));
         row.push(opt(imp.map(|i| i.crater_depth_m)));
         row.push(opt(imp.map(|i| i.crater_width_m)));
