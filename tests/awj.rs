@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use kerf::record::messages::ImpactResult;
+use kerf::record::reader::RunFile;
 use kerf::scene::SceneFile;
 use kerf::study::StudyFile;
 use kerf::study::runner::{StudyOptions, finished, result_path, run_study};
@@ -413,8 +414,77 @@ fn play_draws_the_crater_and_writes_the_paraview_series() {
         listed >= 4 && listed == files,
         "{listed} datasets, {files} files"
     );
-    let first = std::fs::read_to_string(vtk.join("awj_pictures_workpiece_00000.vtu")).unwrap();
-    assert!(first.contains("Name=\"plastic_strain\"") && first.contains("NumberOfCells="));
+    // Binary and compressed, read back by a reader of the format's own: the mesh, a
+    // vector and the stress tensor, with units in the names, equal to what was recorded.
+    let run = RunFile::open(&rec).unwrap();
+    let mesh = &run.meshes["workpiece"];
+    let snapshots: Vec<_> = run
+        .node_snapshots
+        .iter()
+        .filter(|s| s.body == "workpiece")
+        .collect();
+    let last = snapshots.len() - 1;
+    let vtu = vtu::read(&vtk.join(format!("awj_pictures_workpiece_{last:05}.vtu")));
+    assert_eq!(vtu.points, mesh.initial_positions_m.len());
+    let nodes = snapshots[last].cloud.columns().unwrap();
+    let elements = run
+        .element_snapshots
+        .iter()
+        .find(|e| e.body == "workpiece" && e.time_s == snapshots[last].time_s)
+        .unwrap()
+        .cloud
+        .columns()
+        .unwrap();
+    let live: Vec<usize> = (0..mesh.elements.len())
+        .filter(|&e| elements.get("eroded").unwrap()[e] == 0.0)
+        .collect();
+    assert!(
+        live.len() < mesh.elements.len(),
+        "the crater's elements are gone"
+    );
+    assert_eq!(vtu.cells, live.len());
+    let connectivity = &vtu.array("Cells", "connectivity").values;
+    let first: Vec<f64> = mesh.elements[live[0]].iter().map(|&n| n as f64).collect();
+    assert_eq!(&connectivity[..8], first.as_slice());
+    assert!(
+        vtu.array("Cells", "types")
+            .values
+            .iter()
+            .all(|&t| t == 12.0)
+    );
+    assert_eq!(
+        *vtu.array("Cells", "offsets").values.last().unwrap(),
+        8.0 * live.len() as f64
+    );
+    let (x, y) = (nodes.get("x").unwrap(), nodes.get("y").unwrap());
+    let u = vtu.array("PointData", "displacement_m");
+    assert_eq!(u.components, 3);
+    let worst = (0..vtu.points)
+        .map(|i| {
+            (u.values[3 * i] - (x[i] - mesh.initial_positions_m[i][0]))
+                .abs()
+                .max((u.values[3 * i + 1] - (y[i] - mesh.initial_positions_m[i][1])).abs())
+        })
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "displacement off by {worst:e} m");
+    assert!(
+        u.values.iter().any(|v| v.abs() > 1e-6),
+        "the crater moved the nodes"
+    );
+    assert_eq!(vtu.array("PointData", "velocity_m_s").components, 3);
+    let stress = vtu.array("CellData", "stress_pa");
+    assert_eq!(stress.components, 9);
+    let (sxy, vm) = (
+        elements.get("sxy").unwrap(),
+        elements.get("von_mises").unwrap(),
+    );
+    let von_mises = &vtu.array("CellData", "von_mises_pa").values;
+    for (k, &e) in live.iter().enumerate().step_by(97) {
+        let t = &stress.values[9 * k..9 * k + 9];
+        assert_eq!((t[1], t[3]), (sxy[e] as f32 as f64, sxy[e] as f32 as f64));
+        assert_eq!(von_mises[k], vm[e] as f32 as f64);
+    }
+    vtu.array("CellData", "plastic_strain");
 }
 
 /// Least-squares slope of log(y) against log(x).

@@ -1,15 +1,74 @@
-//! `kerf play FILE --vtk DIR`: the recording as a ParaView series. One `.vtu` (ASCII
-//! UnstructuredGrid) per body and snapshot, all listed by time in `<run>.pvd`: solids as
-//! hexahedra (VTK cell type 12) with the element fields as cell data and node velocities
-//! as point data (deleted elements left out); SPH bodies as vertices (type 1) with the
-//! particle fields as point data.
+//! `kerf play FILE --vtk DIR`: the recording as a ParaView series. One `.vtu`
+//! (UnstructuredGrid, binary: raw appended data, zlib-compressed in 32 KiB blocks as VTK's
+//! own writer does) per body and snapshot, all listed by time in `<run>.pvd`:
+//!
+//! - solids as hexahedra (VTK cell type 12), deleted elements left out: the element fields
+//!   as cell data, the stress as one 3x3 tensor (`stress_pa`); node velocity and
+//!   displacement as 3-vectors (point data);
+//! - SPH bodies as vertices (type 1) with the particle fields as point data.
+//!
+//! Array names carry their units (`_pa`, `_m_s`, `_j`; none for strains and damage). The
+//! fields are stored in the recording as f32 and written as Float32; the initial positions
+//! (the `/mesh` channel) are f64. A solid whose nodes were not recorded is drawn at its
+//! initial positions at the times of its element fields, and said so.
+//!
+//! Format: "VTK File Formats", VTK User's Guide (Kitware, 11th ed.), section "XML File
+//! Formats": the appended block header is `[blocks, block size, last block size (0 when
+//! full), compressed size of each block]`, UInt64 here (`header_type`).
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::Path;
 
 use crate::error::KerfError;
 use crate::record::foxglove::Columns;
+use crate::record::messages::MeshRecord;
 use crate::record::reader::RunFile;
+
+/// The recorded column names that take units in ParaView, and those names. Columns not
+/// listed keep their names: the dimensionless ones (strains, damage) and a user system's.
+const WITH_UNITS: &[(&str, &str)] = &[
+    ("speed", "speed_m_s"),
+    ("von_mises", "von_mises_pa"),
+    ("pressure", "pressure_pa"),
+    ("internal_energy", "internal_energy_j"),
+    ("hourglass_energy", "hourglass_energy_j"),
+    ("plastic_strain_rate", "plastic_strain_rate_1_s"),
+    ("density", "density_kg_m3"),
+    ("smoothing_length", "smoothing_length_m"),
+];
+
+/// Columns written inside a vector or tensor array (or as the geometry), and those the
+/// vectors make redundant (a displacement magnitude) or the cells show (deleted elements
+/// are left out).
+const NOT_SCALARS: [&str; 14] = [
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "sxx",
+    "syy",
+    "szz",
+    "sxy",
+    "syz",
+    "szx",
+    "displacement",
+    "eroded",
+];
+
+fn paraview_name(column: &str) -> Option<&str> {
+    if NOT_SCALARS.contains(&column) {
+        return None;
+    }
+    Some(
+        WITH_UNITS
+            .iter()
+            .find(|(c, _)| *c == column)
+            .map_or(column, |(_, n)| n),
+    )
+}
 
 pub fn write_series(file: &Path, dir: &Path) -> Result<i32, KerfError> {
     let run = RunFile::open(file)?;
@@ -18,51 +77,91 @@ pub fn write_series(file: &Path, dir: &Path) -> Result<i32, KerfError> {
         path: p.to_path_buf(),
         message: e.to_string(),
     };
+    let bad = |m: String| KerfError::Usage(format!("{}: {m}", file.display()));
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let stem = file
         .file_stem()
         .map_or("run".into(), |s| s.to_string_lossy().into_owned());
     let mut datasets: Vec<(f64, usize, String)> = Vec::new();
     let bodies = run.body_names();
-    let mut written = 0usize;
-    for (k, snap) in run.node_snapshots.iter().enumerate() {
-        let Some(mesh) = run.meshes.get(&snap.body) else {
-            continue;
+    let mut notes = Vec::new();
+    let mut write = |time_s: f64, part: usize, name: String, bytes: Vec<u8>| {
+        let path = dir.join(&name);
+        std::fs::write(&path, bytes).map_err(|e| io(&path, e))?;
+        datasets.push((time_s, part, name));
+        Ok::<(), KerfError>(())
+    };
+    for (part, (body, mesh)) in run.meshes.iter().enumerate() {
+        let elements_at = |t: f64| {
+            run.element_snapshots
+                .iter()
+                .find(|e| &e.body == body && (e.time_s - t).abs() <= 1e-15_f64.max(1e-9 * t))
         };
-        let nodes = snap
-            .cloud
-            .columns()
-            .map_err(|m| KerfError::Usage(format!("{}: {m}", file.display())))?;
-        let elements = run
+        let nodes: Vec<_> = run
+            .node_snapshots
+            .iter()
+            .filter(|s| &s.body == body)
+            .collect();
+        let mut k = 0;
+        if !nodes.is_empty() {
+            for snap in nodes {
+                let n = snap.cloud.columns().map_err(bad)?;
+                let f = elements_at(snap.time_s)
+                    .map(|e| e.cloud.columns())
+                    .transpose()
+                    .map_err(bad)?;
+                let name = format!("{stem}_{body}_{k:05}.vtu");
+                write(
+                    snap.time_s,
+                    part,
+                    name,
+                    solid_vtu(mesh, Some(&n), f.as_ref()),
+                )?;
+                k += 1;
+            }
+            continue;
+        }
+        let fields: Vec<_> = run
             .element_snapshots
             .iter()
-            .find(|e| {
-                e.body == snap.body
-                    && (e.time_s - snap.time_s).abs() <= 1e-15_f64.max(1e-9 * snap.time_s)
-            })
-            .and_then(|e| e.cloud.columns().ok());
-        let name = format!("{}_{}_{k:05}.vtu", stem, snap.body);
-        let text = solid_vtu(&nodes, &mesh.elements, elements.as_ref());
-        let path = dir.join(&name);
-        std::fs::write(&path, text).map_err(|e| io(&path, e))?;
-        let part = bodies.iter().position(|b| *b == snap.body).unwrap_or(0);
-        datasets.push((snap.time_s, part, name));
-        written += 1;
+            .filter(|s| &s.body == body)
+            .collect();
+        if fields.is_empty() {
+            notes.push(format!(
+                "'{body}': neither nodes nor element fields were recorded (channels Nodes, Elements): its initial mesh only"
+            ));
+            write(
+                0.0,
+                part,
+                format!("{stem}_{body}_{k:05}.vtu"),
+                solid_vtu(mesh, None, None),
+            )?;
+            continue;
+        }
+        notes.push(format!(
+            "'{body}': the nodes were not recorded (channel Nodes): element fields drawn on the initial mesh"
+        ));
+        for snap in fields {
+            let f = snap.cloud.columns().map_err(bad)?;
+            let name = format!("{stem}_{body}_{k:05}.vtu");
+            write(snap.time_s, part, name, solid_vtu(mesh, None, Some(&f)))?;
+            k += 1;
+        }
     }
     for (k, snap) in run.particle_snapshots.iter().enumerate() {
-        let cols = snap
-            .cloud
-            .columns()
-            .map_err(|m| KerfError::Usage(format!("{}: {m}", file.display())))?;
-        let name = format!("{}_{}_{k:05}.vtu", stem, snap.body);
-        let path = dir.join(&name);
-        std::fs::write(&path, particle_vtu(&cols)).map_err(|e| io(&path, e))?;
+        let cols = snap.cloud.columns().map_err(bad)?;
         let part = bodies
             .iter()
             .position(|b| *b == snap.body)
             .unwrap_or(bodies.len());
-        datasets.push((snap.time_s, part, name));
-        written += 1;
+        let name = format!("{}_{}_{k:05}.vtu", stem, snap.body);
+        write(snap.time_s, part, name, particle_vtu(&cols))?;
+    }
+    if datasets.is_empty() {
+        return Err(KerfError::Usage(format!(
+            "{}: nothing to write for ParaView: the recording has no meshes (channel Mesh) and no particles (channel Particles)",
+            file.display()
+        )));
     }
     datasets.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut pvd = String::from(
@@ -77,138 +176,204 @@ pub fn write_series(file: &Path, dir: &Path) -> Result<i32, KerfError> {
     pvd.push_str("  </Collection>\n</VTKFile>\n");
     let pvd_path = dir.join(format!("{stem}.pvd"));
     std::fs::write(&pvd_path, pvd).map_err(|e| io(&pvd_path, e))?;
+    for n in notes {
+        eprintln!("note: {n}");
+    }
+    let mut times: Vec<u64> = datasets.iter().map(|d| d.0.to_bits()).collect();
+    times.dedup();
     println!(
-        "wrote {} ({written} datasets at {} times); open it in ParaView",
+        "wrote {} ({} datasets at {} times, time in s, lengths in m); open it in ParaView",
         pvd_path.display(),
-        {
-            let mut t: Vec<u64> = datasets.iter().map(|d| d.0.to_bits()).collect();
-            t.dedup();
-            t.len()
-        }
+        datasets.len(),
+        times.len()
     );
     Ok(0)
 }
 
-fn data_array(out: &mut String, name: &str, values: impl Iterator<Item = f64>, components: usize) {
-    let _ = write!(
-        out,
-        "        <DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"ascii\">\n         "
-    );
-    for v in values {
-        // VTK readers reject NaN text in ASCII arrays on some versions: write 0 for it.
-        let v = if v.is_finite() { v } else { 0.0 };
-        let _ = write!(out, " {v:e}");
-    }
-    out.push_str("\n        </DataArray>\n");
+/// One UnstructuredGrid file being put together: the XML and the appended binary section
+/// its arrays point into.
+struct Vtu {
+    xml: String,
+    appended: Vec<u8>,
 }
 
-fn points(out: &mut String, c: &Columns) {
-    let (x, y, z) = (
-        c.get("x").unwrap_or(&[]),
-        c.get("y").unwrap_or(&[]),
-        c.get("z").unwrap_or(&[]),
-    );
-    out.push_str("      <Points>\n");
-    data_array(
-        out,
-        "Points",
-        (0..x.len()).flat_map(|i| [x[i], y[i], z[i]]),
-        3,
-    );
-    out.push_str("      </Points>\n");
-}
+/// VTK's compression block (32 KiB, vtkZLibDataCompressor's default).
+const BLOCK: usize = 1 << 15;
 
-fn cells(out: &mut String, conn: &[u32], offsets: &[usize], kind: u8) {
-    out.push_str("      <Cells>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n         ");
-    for n in conn {
-        let _ = write!(out, " {n}");
-    }
-    out.push_str("\n        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n         ");
-    for o in offsets {
-        let _ = write!(out, " {o}");
-    }
-    out.push_str("\n        </DataArray>\n        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n         ");
-    for _ in offsets {
-        let _ = write!(out, " {kind}");
-    }
-    out.push_str("\n        </DataArray>\n      </Cells>\n");
-}
-
-const HEAD: &str = "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <UnstructuredGrid>\n";
-const TAIL: &str = "    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n";
-
-/// The point fields: velocity as a vector, the other columns (not the position) as
-/// scalars.
-fn point_data(out: &mut String, c: &Columns) {
-    out.push_str("      <PointData>\n");
-    if let (Some(vx), Some(vy), Some(vz)) = (c.get("vx"), c.get("vy"), c.get("vz")) {
-        let velocity = (0..vx.len()).flat_map(|i| [vx[i], vy[i], vz[i]]);
-        data_array(out, "velocity", velocity, 3);
-    }
-    let vector_parts = ["x", "y", "z", "vx", "vy", "vz"];
-    for name in c
-        .names
-        .iter()
-        .filter(|n| !vector_parts.contains(&n.as_str()))
-    {
-        data_array(out, name, c.get(name).unwrap_or(&[]).iter().copied(), 1);
-    }
-    out.push_str("      </PointData>\n");
-}
-
-/// A solid body at one snapshot.
-pub fn solid_vtu(nodes: &Columns, elements: &[[u32; 8]], fields: Option<&Columns>) -> String {
-    let eroded = fields.and_then(|f| f.get("eroded"));
-    let live: Vec<usize> = (0..elements.len())
-        .filter(|&e| eroded.is_none_or(|d| d.get(e).is_none_or(|v| *v == 0.0)))
-        .collect();
-    let mut out = String::from(HEAD);
-    let _ = writeln!(
-        out,
-        "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-        nodes.len(),
-        live.len()
-    );
-    points(&mut out, nodes);
-    let conn: Vec<u32> = live.iter().flat_map(|&e| elements[e]).collect();
-    let offsets: Vec<usize> = (1..=live.len()).map(|i| 8 * i).collect();
-    cells(&mut out, &conn, &offsets, 12);
-    point_data(&mut out, nodes);
-    out.push_str("      <CellData>\n");
-    if let Some(f) = fields {
-        for name in f
-            .names
-            .iter()
-            .filter(|n| !["x", "y", "z", "eroded"].contains(&n.as_str()))
-        {
-            let col = f.get(name).unwrap_or(&[]);
-            data_array(
-                &mut out,
-                name,
-                live.iter()
-                    .map(|&e| col.get(e).copied().unwrap_or(f64::NAN)),
-                1,
-            );
+impl Vtu {
+    fn new(points: usize, cells: usize) -> Self {
+        let mut xml = String::from(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n  <UnstructuredGrid>\n",
+        );
+        let _ = writeln!(
+            xml,
+            "    <Piece NumberOfPoints=\"{points}\" NumberOfCells=\"{cells}\">"
+        );
+        Self {
+            xml,
+            appended: Vec::new(),
         }
     }
-    out.push_str("      </CellData>\n");
-    out.push_str(TAIL);
-    out
+
+    /// Appends one array (`bytes`, little-endian values of `vtk_type`) and its XML tag.
+    fn array(&mut self, vtk_type: &str, name: &str, components: usize, bytes: &[u8]) {
+        let _ = writeln!(
+            self.xml,
+            "        <DataArray type=\"{vtk_type}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{}\"/>",
+            self.appended.len()
+        );
+        let blocks: Vec<Vec<u8>> = bytes
+            .chunks(BLOCK)
+            .map(|b| {
+                let mut z =
+                    flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+                // Writing to a Vec cannot fail.
+                let _ = z.write_all(b);
+                z.finish().unwrap_or_default()
+            })
+            .collect();
+        let mut header = vec![
+            blocks.len() as u64,
+            BLOCK as u64,
+            (bytes.len() % BLOCK) as u64,
+        ];
+        header.extend(blocks.iter().map(|b| b.len() as u64));
+        for h in header {
+            self.appended.extend_from_slice(&h.to_le_bytes());
+        }
+        for b in blocks {
+            self.appended.extend_from_slice(&b);
+        }
+    }
+
+    /// A Float32 array of `components` values per point or cell (non-finite values as
+    /// NaN, which binary VTK arrays hold).
+    fn f32s(&mut self, name: &str, components: usize, values: impl Iterator<Item = f64>) {
+        let bytes: Vec<u8> = values.flat_map(|v| (v as f32).to_le_bytes()).collect();
+        self.array("Float32", name, components, &bytes);
+    }
+
+    fn open(&mut self, tag: &str) {
+        let _ = writeln!(self.xml, "      <{tag}>");
+    }
+
+    fn close(&mut self, tag: &str) {
+        let _ = writeln!(self.xml, "      </{tag}>");
+    }
+
+    fn cells(&mut self, connectivity: &[u32], per_cell: usize, kind: u8) {
+        let n = connectivity.len() / per_cell.max(1);
+        self.open("Cells");
+        let conn: Vec<u8> = connectivity
+            .iter()
+            .flat_map(|&i| i64::from(i).to_le_bytes())
+            .collect();
+        self.array("Int64", "connectivity", 1, &conn);
+        let offsets: Vec<u8> = (1..=n)
+            .flat_map(|i| ((i * per_cell) as i64).to_le_bytes())
+            .collect();
+        self.array("Int64", "offsets", 1, &offsets);
+        self.array("UInt8", "types", 1, &vec![kind; n]);
+        self.close("Cells");
+    }
+
+    /// The scalar columns not written as vectors, under their ParaView names.
+    fn scalars(&mut self, c: &Columns, rows: &[usize]) {
+        for (i, column) in c.names.iter().enumerate() {
+            if let Some(name) = paraview_name(column) {
+                let col = &c.columns[i];
+                self.f32s(name, 1, rows.iter().map(|&r| col[r]));
+            }
+        }
+    }
+
+    /// A 3-vector from three columns, if all are there.
+    fn vector(&mut self, name: &str, c: &Columns, parts: [&str; 3], rows: &[usize]) {
+        if let (Some(a), Some(b), Some(d)) = (c.get(parts[0]), c.get(parts[1]), c.get(parts[2])) {
+            self.f32s(name, 3, rows.iter().flat_map(|&r| [a[r], b[r], d[r]]));
+        }
+    }
+
+    fn finish(mut self) -> Vec<u8> {
+        self.xml.push_str(
+            "    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _",
+        );
+        let mut out = self.xml.into_bytes();
+        out.extend_from_slice(&self.appended);
+        out.extend_from_slice(b"\n  </AppendedData>\n</VTKFile>\n");
+        out
+    }
+}
+
+/// A solid body at one snapshot: at its recorded node positions (`nodes`) or, without
+/// them, at its initial ones; with its element fields if recorded.
+pub fn solid_vtu(mesh: &MeshRecord, nodes: Option<&Columns>, fields: Option<&Columns>) -> Vec<u8> {
+    let x0 = &mesh.initial_positions_m;
+    let eroded = fields.and_then(|f| f.get("eroded"));
+    let live: Vec<usize> = (0..mesh.elements.len())
+        .filter(|&e| eroded.is_none_or(|d| d.get(e).is_none_or(|v| *v == 0.0)))
+        .collect();
+    let mut vtu = Vtu::new(x0.len(), live.len());
+    let rows: Vec<usize> = (0..x0.len()).collect();
+    let current = nodes.and_then(|n| {
+        let (x, y, z) = (n.get("x")?, n.get("y")?, n.get("z")?);
+        (x.len() == x0.len()).then(|| (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect())
+    });
+    let at: &Vec<[f64; 3]> = current.as_ref().unwrap_or(x0);
+    vtu.open("Points");
+    vtu.f32s("Points", 3, at.iter().flatten().copied());
+    vtu.close("Points");
+    let conn: Vec<u32> = live.iter().flat_map(|&e| mesh.elements[e]).collect();
+    vtu.cells(&conn, 8, 12);
+    vtu.open("PointData");
+    if let Some(n) = nodes.filter(|_| current.is_some()) {
+        vtu.vector("velocity_m_s", n, ["vx", "vy", "vz"], &rows);
+        let displacement = at
+            .iter()
+            .zip(x0)
+            .flat_map(|(p, q)| [p[0] - q[0], p[1] - q[1], p[2] - q[2]]);
+        vtu.f32s("displacement_m", 3, displacement);
+        vtu.scalars(n, &rows);
+    }
+    vtu.close("PointData");
+    vtu.open("CellData");
+    if let Some(f) = fields {
+        let col = |name: &str| f.get(name);
+        if let (Some(xx), Some(yy), Some(zz), Some(xy), Some(yz), Some(zx)) = (
+            col("sxx"),
+            col("syy"),
+            col("szz"),
+            col("sxy"),
+            col("syz"),
+            col("szx"),
+        ) {
+            // Row by row, as ParaView reads a 9-component tensor.
+            let tensor = live.iter().flat_map(|&e| {
+                [
+                    xx[e], xy[e], zx[e], xy[e], yy[e], yz[e], zx[e], yz[e], zz[e],
+                ]
+            });
+            vtu.f32s("stress_pa", 9, tensor);
+        }
+        vtu.scalars(f, &live);
+    }
+    vtu.close("CellData");
+    vtu.finish()
 }
 
 /// An SPH body at one snapshot.
-pub fn particle_vtu(c: &Columns) -> String {
+pub fn particle_vtu(c: &Columns) -> Vec<u8> {
     let n = c.len();
-    let mut out = String::from(HEAD);
-    let _ = writeln!(
-        out,
-        "    <Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
-    );
-    points(&mut out, c);
+    let rows: Vec<usize> = (0..n).collect();
+    let mut vtu = Vtu::new(n, n);
+    vtu.open("Points");
+    vtu.vector("Points", c, ["x", "y", "z"], &rows);
+    vtu.close("Points");
     let conn: Vec<u32> = (0..n as u32).collect();
-    let offsets: Vec<usize> = (1..=n).collect();
-    cells(&mut out, &conn, &offsets, 1);
-    point_data(&mut out, c);
-    out.push_str(TAIL);
-    out
+    vtu.cells(&conn, 1, 1);
+    vtu.open("PointData");
+    vtu.vector("velocity_m_s", c, ["vx", "vy", "vz"], &rows);
+    vtu.scalars(c, &rows);
+    vtu.close("PointData");
+    vtu.finish()
 }

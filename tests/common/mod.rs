@@ -3,6 +3,8 @@
 
 #![allow(dead_code)]
 
+pub mod vtu;
+
 use std::path::{Path, PathBuf};
 
 use kerf::record::messages::ResultsRecord;
