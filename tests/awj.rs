@@ -43,7 +43,7 @@ fn the_jet_slows_the_particle_and_every_measurement_is_there() {
     }
     // Without water nothing slows the particle before contact: the speed it started with.
     assert!((without.impact_speed_m_s.unwrap() / 638.3242 - 1.0).abs() < 1e-6);
-    // The stagnation zone over the plate slows it (MODEL.md's headline question).
+    // The stagnation zone over the plate slows it (docs/model.md's headline question).
     assert!(with.impact_speed_m_s.unwrap() < without.impact_speed_m_s.unwrap());
     // A normal impact on the axis does not shift (drag is symmetric); to a tenth of an element.
     assert!(without.impact_shift_m.unwrap() < 6e-6);

@@ -1,4 +1,4 @@
-//! VALIDATION C1-C3 (../shared/VALIDATION.md): body-to-body and fluid-to-body contact,
+//! VALIDATION C1-C3 (docs/validation.md): body-to-body and fluid-to-body contact,
 //! through the shipped scene files.
 
 use crate::common::*;

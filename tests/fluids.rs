@@ -1,4 +1,4 @@
-//! VALIDATION F1-F5 (../shared/VALIDATION.md) and the SPH failure modes, through the
+//! VALIDATION F1-F5 (docs/validation.md) and the SPH failure modes, through the
 //! shipped scene files.
 
 use crate::common::*;

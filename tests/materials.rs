@@ -1,4 +1,4 @@
-//! VALIDATION S3, S4 and the plastic energy balance (../shared/VALIDATION.md), and element
+//! VALIDATION S3, S4 and the plastic energy balance (docs/validation.md), and element
 //! deletion, through the shipped scene files.
 
 use kerf::record::foxglove::Columns;

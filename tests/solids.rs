@@ -1,4 +1,4 @@
-//! VALIDATION S1, S2, S5 (../shared/VALIDATION.md) through the shipped scene files.
+//! VALIDATION S1, S2, S5 (docs/validation.md) through the shipped scene files.
 
 use crate::common::*;
 use kerf::scene::schema::Mesh;

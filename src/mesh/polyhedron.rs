@@ -1,4 +1,4 @@
-//! Hexahedral meshes of the abrasive particle shapes of the reference model (MODEL.md):
+//! Hexahedral meshes of the abrasive particle shapes of the reference model (docs/model.md):
 //! trapezoidal prism, triangular prism and icosahedron. Each shape is split into a few
 //! straight-sided hexahedral blocks whose boundary faces are planar, and each block is cut
 //! into `nu x nv x nw` cells by its trilinear map. Planar boundary faces make the mesh's
@@ -257,7 +257,7 @@ mod tests {
 
     #[test]
     fn shapes_have_their_analytic_volume_at_20_um() {
-        // The reference sizes (MODEL.md): all four have the 180 um sphere's volume.
+        // The reference sizes (docs/model.md): all four have the 180 um sphere's volume.
         let sphere = 4.0 / 3.0 * std::f64::consts::PI * (90.0 * UM).powi(3);
         let top = 2.0 * sphere / (164.3 * UM * 164.3 * UM) - 164.3 * UM;
         let rot = DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 3.0).normalize(), 0.7);

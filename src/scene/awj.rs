@@ -1,7 +1,7 @@
 //! The abrasive-waterjet single-particle case (`AwjCase(..)` scene files): what an AWJ
 //! engineer says - pump pressure, momentum-loss coefficient, abrasive load ratio, impact
 //! angle, the particle's place in the jet, traverse speed - expanded into an ordinary
-//! [`Scene`] of a workpiece, an abrasive particle and a water jet (MODEL.md).
+//! [`Scene`] of a workpiece, an abrasive particle and a water jet (docs/model.md).
 //!
 //! Frame: the impact point of a normal jet is the origin of the workpiece's top face
 //! (`y = 0`), x is the traverse direction, y vertical. The jet axis lies in the x-y plane,
@@ -158,7 +158,7 @@ fn default_nominal() -> f64 {
     180e-6
 }
 
-/// The particle shapes of MODEL.md. Each leads with a sharp feature (see `mesh::polyhedron`).
+/// The particle shapes of docs/model.md. Each leads with a sharp feature (see `mesh::polyhedron`).
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Shape {
@@ -1011,7 +1011,7 @@ mod tests {
 
     #[test]
     fn bernoulli_and_momentum_transfer_give_the_reference_speeds() {
-        // MODEL.md: 300 MPa, phi 0.93 -> 720.4 m/s; r ~ 0 -> 638.4 m/s. By hand:
+        // docs/model.md: 300 MPa, phi 0.93 -> 720.4 m/s; r ~ 0 -> 638.4 m/s. By hand:
         // sqrt(2 * 300e6 / 1000) = 774.597; * 0.93 = 720.375; * 0.8861 = 638.32.
         let v_w = bernoulli_speed(300e6, 0.93, 1000.0);
         assert!((v_w - 720.375).abs() < 1e-3, "{v_w}");
@@ -1026,7 +1026,7 @@ mod tests {
         let mut case: AwjCase = super::super::ron_options()
             .from_str(&std::fs::read_to_string(path).unwrap())
             .unwrap();
-        // MODEL.md's shape sizes: each has the 180 um sphere's volume.
+        // docs/model.md's shape sizes: each has the 180 um sphere's volume.
         let shapes = [
             Shape::Sphere { diameter: None },
             Shape::TrapezoidalPrism {

@@ -23,7 +23,7 @@
 //! **Friction (solids only):** Coulomb, `|f_t| <= mu_f f_n` against the relative tangential
 //! velocity, capped by the force that stops the relative sliding within the step
 //! (`mu |v_t| / dt`), so it never reverses the slip (a regularised Coulomb law without a
-//! tangential spring). Water-solid contact is frictionless (MODEL.md).
+//! tangential spring). Water-solid contact is frictionless (docs/model.md).
 //!
 //! **Not contact surfaces:** faces on a plane where every node is held normal to it (the
 //! rollers of a symmetry plane, a fixed support): nothing can reach them from outside the
