@@ -124,7 +124,7 @@ impl Simulation {
         let reports =
             spawn_scene(&mut world, &scene.scene).map_err(|issues| scene.error(issues))?;
 
-        let config = RecordConfig::from(&scene.scene.output);
+        let config = RecordConfig::new(&scene.scene.output, scene.scene.time.end_time);
         let recorder = match &out_path {
             None => Recorder::disabled(config),
             Some(p) => Recorder::create(p, config)?,
@@ -219,6 +219,7 @@ impl Simulation {
                     .map_or(0, |d| d.as_secs()),
             ),
             command_line: std::env::args().collect::<Vec<_>>().join(" "),
+            log_time_scale: self.world.resource::<Recorder>().config.log_time_scale,
         };
         let name = self
             .scene

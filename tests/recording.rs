@@ -367,3 +367,123 @@ fn every_channel_parses_as_foxglove_does() {
         assert!(topics.contains(t), "no /{t} channel among {topics:?}");
     }
 }
+
+/// Every field name of a Foxglove message path (`.bodies[:]{name=="abrasive"}.x[1]`, the
+/// topic cut off), and the values its filters compare with.
+fn path_fields(path: &str) -> (Vec<String>, Vec<String>) {
+    let (mut fields, mut filtered) = (Vec::new(), Vec::new());
+    let mut rest = path;
+    while !rest.is_empty() {
+        let c = rest.chars().next().unwrap();
+        let (end, close) = match c {
+            '[' => (rest.find(']').unwrap(), true),
+            '{' => (rest.find('}').unwrap(), true),
+            '.' => (0, false),
+            _ => (rest.find(['.', '[', '{']).unwrap_or(rest.len()), false),
+        };
+        if close {
+            if let Some((_, value)) = rest[1..end].split_once("==") {
+                filtered.push(value.trim_matches('"').to_string());
+            }
+            rest = &rest[end + 1..];
+        } else if c == '.' {
+            rest = &rest[1..];
+        } else {
+            fields.push(rest[..end].to_string());
+            rest = &rest[end..];
+        }
+    }
+    (fields, filtered)
+}
+
+fn json_has_key(v: &serde_json::Value, key: &str) -> bool {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.contains_key(key) || m.values().any(|x| json_has_key(x, key))
+        }
+        serde_json::Value::Array(a) => a.iter().any(|x| json_has_key(x, key)),
+        _ => false,
+    }
+}
+
+/// The shipped Foxglove layout (docs/foxglove/awj_layout.json) names only topics an AWJ
+/// recording has, and its plots only `/stats` fields and bodies that exist; and the log
+/// time scale gives every recorded step its own log time while `/stats` keeps the exact
+/// simulated time.
+#[test]
+fn the_foxglove_layout_fits_an_awj_recording_and_every_step_has_its_own_log_time() {
+    let layout: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo().join("docs/foxglove/awj_layout.json")).unwrap(),
+    )
+    .unwrap();
+    let s = load_scene(
+        "awj/default.ron",
+        &[(
+            "    radial_position: 0.0,",
+            "    radial_position: 0.0,\n    resolution_scale: 3.0,\n    time: (max_steps: 40),",
+        )],
+    );
+    let name = "foxglove_layout_awj";
+    let (_, _) = run(s, name);
+    let bytes = std::fs::read(out_path_existing(name)).unwrap();
+    let mut topics = std::collections::BTreeSet::new();
+    let mut stats: Vec<(u64, serde_json::Value)> = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = message.unwrap();
+        topics.insert(m.channel.topic.clone());
+        if m.channel.topic == "/stats" {
+            stats.push((m.log_time, serde_json::from_slice(&m.data).unwrap()));
+        }
+    }
+    let bodies = ["workpiece", "abrasive", "jet"];
+    let configs = layout["configById"].as_object().unwrap();
+    let mut paths = 0;
+    for (id, config) in configs {
+        if id.starts_with("3D!") {
+            for topic in config["topics"].as_object().unwrap().keys() {
+                assert!(
+                    topics.contains(topic),
+                    "{id}: no channel {topic} in {topics:?}"
+                );
+            }
+        }
+        for p in config["paths"].as_array().into_iter().flatten() {
+            let path = p["value"].as_str().unwrap();
+            let topic = path.split('.').next().unwrap();
+            assert!(topics.contains(topic), "{path}: no channel {topic}");
+            let (fields, filtered) = path_fields(&path[topic.len()..]);
+            assert!(!fields.is_empty(), "{path}");
+            for f in fields {
+                assert!(
+                    stats.iter().any(|(_, v)| json_has_key(v, &f)),
+                    "{path}: no field '{f}' in /stats"
+                );
+            }
+            for v in filtered {
+                assert!(bodies.contains(&v.as_str()), "{path}: no body '{v}'");
+            }
+            paths += 1;
+        }
+    }
+    assert!(paths >= 6, "{paths} plot paths");
+    // 1.6e-10 s steps at the default scale (1e7 for this run's ~2 us): each its own time.
+    assert!(stats.len() >= 8);
+    assert!(
+        stats.windows(2).all(|w| w[1].0 > w[0].0),
+        "log times repeat: {:?}",
+        stats.iter().map(|s| s.0).collect::<Vec<_>>()
+    );
+    let run = RunFile::open(out_path_existing(name)).unwrap();
+    let scale = run.metadata.as_ref().unwrap().log_time_scale;
+    assert_eq!(scale, 1e7);
+    for (log_time, v) in &stats {
+        let t = v["time_s"].as_f64().unwrap();
+        assert!(
+            (*log_time as f64 / (scale * 1e9) - t).abs() <= 0.5e-9 / scale,
+            "{t} s at {log_time} ns"
+        );
+    }
+    // kerf's reader gives snapshots their simulated time back.
+    let p = run.particle_snapshots.first().expect("particles recorded");
+    assert!(p.time_s < 1e-6, "{} s", p.time_s);
+}

@@ -502,6 +502,8 @@ pub struct RunMetadata {
     pub threads: usize,
     pub started_utc: String,
     pub command_line: String,
+    /// MCAP log seconds per simulated second (1 in recordings of older builds).
+    pub log_time_scale: f64,
 }
 
 impl RunMetadata {
@@ -514,6 +516,7 @@ impl RunMetadata {
             ("threads", &self.threads.to_string()),
             ("started_utc", &self.started_utc),
             ("command_line", &self.command_line),
+            ("log_time_scale", &format!("{:e}", self.log_time_scale)),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v.to_string()))
@@ -530,6 +533,11 @@ impl RunMetadata {
             threads: get("threads").parse().unwrap_or(0),
             started_utc: get("started_utc"),
             command_line: get("command_line"),
+            log_time_scale: get("log_time_scale")
+                .parse()
+                .ok()
+                .filter(|s: &f64| *s > 0.0 && s.is_finite())
+                .unwrap_or(1.0),
         }
     }
 }

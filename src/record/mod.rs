@@ -30,13 +30,30 @@ use serde::Serialize;
 
 use crate::scene::schema::{Channel, Output, SurfaceField};
 
-/// Simulation time in seconds to MCAP log time (ns).
-pub fn log_time_ns(time_s: f64) -> u64 {
+/// The largest log time kerf writes (ns): a margin under u64's 1.8e19.
+pub const MAX_LOG_TIME_NS: f64 = 1e18;
+
+/// Simulated time in seconds to MCAP log time (ns) at `scale` log seconds per simulated
+/// second.
+pub fn log_time_ns(time_s: f64, scale: f64) -> u64 {
     if time_s <= 0.0 {
         0
     } else {
-        (time_s * 1e9).round() as u64
+        (time_s * scale * 1e9).round().min(MAX_LOG_TIME_NS) as u64
     }
+}
+
+/// The scene's log time scale, or the default: the power of ten (at least 1) that makes
+/// a run ending at `end_time_s` last 10 to 100 s of log time, so Foxglove plays it in
+/// under two minutes and every step of it has its own nanosecond.
+pub fn log_time_scale(output: &Output, end_time_s: f64) -> f64 {
+    output.log_time_scale.unwrap_or_else(|| {
+        if end_time_s > 0.0 && end_time_s.is_finite() {
+            10f64.powf((100.0 / end_time_s).log10().floor()).max(1.0)
+        } else {
+            1.0
+        }
+    })
 }
 
 /// What to record and how often (from the scene's `output`).
@@ -47,16 +64,20 @@ pub struct RecordConfig {
     pub flush_every: u64,
     pub channels: HashSet<Channel>,
     pub surface_field: SurfaceField,
+    /// Log seconds per simulated second ([`log_time_scale`]).
+    pub log_time_scale: f64,
 }
 
-impl From<&Output> for RecordConfig {
-    fn from(o: &Output) -> Self {
+impl RecordConfig {
+    /// What a scene's `output` asks for, for a run ending at `end_time_s`.
+    pub fn new(o: &Output, end_time_s: f64) -> Self {
         Self {
             stats_every: o.stats_every,
             snapshot_every: o.snapshot_every,
             flush_every: o.flush_every,
             channels: o.channels.iter().copied().collect(),
             surface_field: o.surface_field,
+            log_time_scale: log_time_scale(o, end_time_s),
         }
     }
 }
@@ -170,6 +191,11 @@ impl Recorder {
         self.path.as_deref()
     }
 
+    /// MCAP log time (ns) of simulated time `time_s`, at this recording's scale.
+    pub fn log_time_ns(&self, time_s: f64) -> u64 {
+        log_time_ns(time_s, self.config.log_time_scale)
+    }
+
     pub fn is_recording(&self) -> bool {
         self.writer.is_some() && self.error.is_none()
     }
@@ -238,7 +264,7 @@ impl Recorder {
             Ok(d) => d,
             Err(e) => return self.fail("cannot encode message", e),
         };
-        let t = log_time_ns(time_s);
+        let t = self.log_time_ns(time_s);
         self.sequence = self.sequence.wrapping_add(1);
         let header = mcap::records::MessageHeader {
             channel_id,

@@ -203,6 +203,21 @@ impl RunFile {
                 other => run.take_record(&mut topics, &other, &err)?,
             }
         }
+        // Log times are simulated times at the recording's scale.
+        let scale = run.metadata.as_ref().map_or(1.0, |m| m.log_time_scale);
+        for s in run
+            .node_snapshots
+            .iter_mut()
+            .chain(&mut run.element_snapshots)
+            .chain(&mut run.particle_snapshots)
+        {
+            s.time_s /= scale;
+        }
+        for values in run.user.values_mut() {
+            for (t, _) in values {
+                *t /= scale;
+            }
+        }
         if run.message_count == 0 {
             // Nothing to show: an empty table with exit 0 would read as "the run recorded
             // nothing wrong".
@@ -254,6 +269,7 @@ impl RunFile {
         };
         self.message_count += 1;
         let topic = topic.as_str();
+        // Log seconds: divided by the recording's time scale once all is read.
         let time_s = header.log_time as f64 * 1e-9;
         let bad = |e: serde_json::Error| {
             err(format!(

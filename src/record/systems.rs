@@ -347,7 +347,7 @@ pub fn record_snapshots(
             }
         }
     }
-    let t_ns = super::log_time_ns(clock.time_s);
+    let t_ns = recorder.log_time_ns(clock.time_s);
     // Element fields only when a channel shows them.
     let ne = if recorder.wants(Channel::Elements) || recorder.wants(Channel::Surface) {
         ws.element_count()
@@ -562,7 +562,7 @@ fn record_particles(
             ];
         }
     }
-    let t_ns = super::log_time_ns(clock.time_s);
+    let t_ns = recorder.log_time_ns(clock.time_s);
     for fluid in &sph.fluids {
         let range = fluid.particles.start as usize..fluid.particles.end as usize;
         let cols: Vec<Vec<f64>> = (0..10)

@@ -914,6 +914,13 @@ pub struct Output {
     /// Field that colours the `/surface` triangles.
     #[serde(default)]
     pub surface_field: SurfaceField,
+    /// MCAP log time per simulated time (s/s): log times are whole nanoseconds, so a run of
+    /// 1e-10 s steps needs a scale to keep every step distinct. Default: the power of ten
+    /// that makes the run last 10 to 100 s of log time (a 2 us AWJ run: 1e7). Messages
+    /// keep the exact simulated time in their own fields; the recording's metadata says the
+    /// scale (`log_time_scale`), and kerf's reader divides it out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_time_scale: Option<f64>,
 }
 
 fn default_stats_every() -> u64 {
@@ -949,6 +956,7 @@ impl Default for Output {
             flush_every: default_flush_every(),
             channels: all_channels(),
             surface_field: SurfaceField::default(),
+            log_time_scale: None,
         }
     }
 }

@@ -551,6 +551,18 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
             c.fail(op.field(name), format!("{name} must be at least 1"));
         }
     }
+    if let Some(scale) = o.log_time_scale {
+        c.positive(op.field("log_time_scale"), "log time scale", scale);
+        if scale * scene.time.end_time * 1e9 > crate::record::MAX_LOG_TIME_NS {
+            c.fail(
+                op.field("log_time_scale"),
+                format!(
+                    "log time scale {scale:e} makes the end time {:e} s a log time past what MCAP holds (2^64 ns)",
+                    scene.time.end_time
+                ),
+            );
+        }
+    }
 
     let d = &scene.diagnostics;
     let dp = root.field("diagnostics");
