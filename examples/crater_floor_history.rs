@@ -225,6 +225,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             log_x: false,
             series,
             caption: caption.clone(),
+            ..Default::default()
         };
         let file = PathBuf::from(format!("{}_{name}.png", out.display()));
         chart.render().save_png(&file)?;

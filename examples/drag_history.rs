@@ -56,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         log_x: false,
         series,
         caption: "Cd = 2 m a / (rho v^2 A) over windows of four stats rows; bands: wetted and cavity-running spheres".into(),
+        ..Default::default()
     };
     chart.render().save_png(&out.with_extension("png"))?;
     std::fs::write(out.with_extension("csv"), csv)?;

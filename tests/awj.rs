@@ -381,13 +381,13 @@ fn play_draws_the_crater_and_writes_the_paraview_series() {
     // No fluid in this run: the two crater pictures only.
     assert_eq!(written.len(), 2, "{out}");
     // The section shows the particle (grey) over the plate, coloured by plastic strain: the
-    // ramp's top (red, the most strained element) is there.
+    // map's top (viridis yellow, the most strained element) is there.
     let pixels = png_pixels(&find("crater_section"));
     assert!(pixels.contains(&[150, 150, 150]));
     assert!(
         pixels
             .iter()
-            .filter(|p| p[0] > 150 && p[1] < 80 && p[2] < 80)
+            .filter(|p| p[0] > 200 && p[1] > 180 && p[2] < 100)
             .count()
             > 10
     );

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::KerfError;
-use crate::plot::{Canvas, LineChart};
+use crate::plot::{LineChart, Panels};
 use crate::record::messages::ResultsRecord;
 use crate::scene::SceneFile;
 use crate::scene::awj::{AwjCase, AwjSymmetry};
@@ -276,38 +276,49 @@ pub fn write_fidelity(runs: &[FidelityRun], dir: &Path) -> Result<(), KerfError>
         s.dedup();
         s.iter().map(|h| crate::plot::tick_label(h * 1e6)).collect()
     };
-    let panels: Vec<Canvas> = FIGURES
+    let panels: Vec<LineChart> = FIGURES
         .iter()
         .map(|(name, unit, get)| {
-            let series = ModelChoice::ALL
+            // Each model choice a line through its resolutions, each point labelled with
+            // its element size.
+            let (series, point_labels): (Vec<_>, Vec<_>) = ModelChoice::ALL
                 .iter()
                 .map(|m| {
-                    let mut pts: Vec<(f64, f64)> = runs
+                    let mut of_model: Vec<&FidelityRun> =
+                        runs.iter().filter(|r| r.model == m.name()).collect();
+                    of_model
+                        .sort_by(|a, b| a.results.wall_time_s.total_cmp(&b.results.wall_time_s));
+                    let pts: Vec<(f64, f64)> = of_model
                         .iter()
-                        .filter(|r| r.model == m.name())
                         .map(|r| (r.results.wall_time_s, get(r)))
                         .collect();
-                    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    (m.name(), pts)
+                    let labels = of_model
+                        .iter()
+                        .map(|r| format!("{} um", crate::plot::tick_label(r.element_size_m * 1e6)))
+                        .collect();
+                    ((m.name(), pts), labels)
                 })
-                .filter(|(_, p)| !p.is_empty())
-                .collect();
+                .filter(|((_, p), _)| !p.is_empty())
+                .unzip();
             LineChart {
                 title: format!("{name} against cost ({} um)", sizes.join(", ")),
                 x_label: "wall time per run (s)".into(),
                 y_label: format!("{name} ({unit})"),
                 log_x: true,
                 series,
-                caption: String::new(),
+                point_labels,
+                empty_note: "no finished runs yet".into(),
+                ..Default::default()
             }
-            .render()
         })
         .collect();
     let png = dir.join("fidelity.png");
-    Canvas::grid(&panels, 2)
-        .save_png(&png)
-        .map_err(|e| KerfError::Io {
-            path: png,
-            message: e.to_string(),
-        })
+    let panels = Panels {
+        charts: &panels,
+        columns: 2,
+    };
+    crate::plot::save(&panels, &png, true).map_err(|e| KerfError::Io {
+        path: png,
+        message: e.to_string(),
+    })
 }

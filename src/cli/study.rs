@@ -327,10 +327,19 @@ fn write_convergence(rungs: &[Rung], dir: &Path) -> Result<(), KerfError> {
             line("eroded volume", &eroded),
             line("impact velocity", &speed),
         ],
-        caption: String::new(),
+        // Each point labelled with its element size, on the first line only (the three
+        // lines share their x).
+        point_labels: vec![
+            rungs
+                .iter()
+                .map(|r| format!("{} um", crate::plot::tick_label(r.element_size_m * 1e6)))
+                .collect(),
+        ],
+        empty_note: "no finished rungs yet".into(),
+        ..Default::default()
     };
     let png = dir.join("converge.png");
-    chart.render().save_png(&png).map_err(|e| KerfError::Io {
+    crate::plot::save(&chart, &png, true).map_err(|e| KerfError::Io {
         path: png,
         message: e.to_string(),
     })

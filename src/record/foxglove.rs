@@ -200,28 +200,13 @@ pub struct Color {
     pub a: f64,
 }
 
-/// A perceptual-ish blue-cyan-green-yellow-red ramp for `t` in [0, 1].
+/// Viridis at `t` in [0, 1], the colour map of the pictures too (`plot::viridis`).
 pub fn colormap(t: f64) -> Color {
-    const STOPS: [(f64, f64, f64); 5] = [
-        (0.19, 0.07, 0.55),
-        (0.10, 0.55, 0.85),
-        (0.30, 0.78, 0.35),
-        (0.98, 0.80, 0.15),
-        (0.80, 0.10, 0.10),
-    ];
-    let t = if t.is_finite() {
-        t.clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let x = t * (STOPS.len() - 1) as f64;
-    let i = (x.floor() as usize).min(STOPS.len() - 2);
-    let f = x - i as f64;
-    let (a, b) = (STOPS[i], STOPS[i + 1]);
+    let c = crate::plot::viridis(t);
     Color {
-        r: a.0 + f * (b.0 - a.0),
-        g: a.1 + f * (b.1 - a.1),
-        b: a.2 + f * (b.2 - a.2),
+        r: c[0] as f64 / 255.0,
+        g: c[1] as f64 / 255.0,
+        b: c[2] as f64 / 255.0,
         a: 1.0,
     }
 }
@@ -360,8 +345,8 @@ mod tests {
 
     #[test]
     fn colormap_ends() {
-        assert_eq!(colormap(0.0).r, 0.19);
-        assert_eq!(colormap(1.0).r, 0.80);
+        assert_eq!(colormap(0.0).r, 68.0 / 255.0);
+        assert_eq!(colormap(1.0).r, 253.0 / 255.0);
         assert_eq!(colormap(f64::NAN), colormap(0.0));
     }
 }

@@ -361,12 +361,10 @@ pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize
     })?;
     for chart in &study.study.charts {
         let path = charts.join(format!("{}.png", chart.name));
-        render_chart(chart, &all)
-            .save_png(&path)
-            .map_err(|e| KerfError::Io {
-                path,
-                message: e.to_string(),
-            })?;
+        crate::plot::save(&chart_of(chart, &all), &path, true).map_err(|e| KerfError::Io {
+            path,
+            message: e.to_string(),
+        })?;
     }
     println!(
         "{} of {} cases finished ({} now, {:.1} s); table {}, {} charts in {}",
@@ -466,7 +464,8 @@ fn charted(chart: &Chart, case: &Case, r: &CaseResult) -> bool {
             .all(|p| p.value() == value(&case.case, p.kind()))
 }
 
-pub fn render_chart(chart: &Chart, all: &[(&Case, CaseResult)]) -> crate::plot::Canvas {
+/// The chart of a study's cases, as drawn into `charts/<name>.png` and `.svg`.
+pub fn chart_of(chart: &Chart, all: &[(&Case, CaseResult)]) -> LineChart {
     let mut series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
     for (case, r) in all.iter().filter(|(c, r)| charted(chart, c, r)) {
         let Some(x) = value(&case.case, chart.x).number() else {
@@ -499,8 +498,9 @@ pub fn render_chart(chart: &Chart, all: &[(&Case, CaseResult)]) -> crate::plot::
         log_x: chart.log_x,
         series,
         caption: caption(chart, all),
+        empty_note: "no finished cases for this chart yet".into(),
+        ..Default::default()
     }
-    .render()
 }
 
 /// What the chart's cases were computed with: resolution, particle model and symmetry
