@@ -199,6 +199,7 @@ fn a_study_resumes_where_it_was_killed() {
         threads: 1,
         limit: Some(1),
         keep_stale_physics: false,
+        quiet: false,
     };
     // The first case finishes; the "kill" leaves the second case's partial files behind.
     assert_eq!(run_study(&file, &opts).unwrap(), (1, 1));
@@ -271,6 +272,7 @@ fn a_case_in_two_groups_runs_once() {
         threads: 1,
         limit: None,
         keep_stale_physics: false,
+        quiet: false,
     };
     // Two runs, three finished cases.
     assert_eq!(run_study(&file, &opts).unwrap(), (2, 3));
@@ -521,6 +523,7 @@ fn eroded_volume_grows_with_speed_as_for_ductile_metals() {
         threads: 2,
         limit: None,
         keep_stale_physics: false,
+        quiet: false,
     };
     run_study(&file, &opts).unwrap();
     let points: Vec<(f64, f64)> = file

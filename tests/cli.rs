@@ -243,9 +243,18 @@ fn fidelity_charts_model_choices_and_resumes() {
     let dv: f64 = cells[9].parse().unwrap();
     assert!(dv.abs() < 1e-3, "{quarter}");
     assert!(std::fs::metadata(dir.join("fidelity.png")).unwrap().len() > 10_000);
+    // The chart beside it as SVG, each point labelled with its element size.
+    let svg = std::fs::read_to_string(dir.join("fidelity.svg")).unwrap();
+    assert!(svg.contains("80 µm"), "no point label in the SVG");
     let (code, out, _) = kerf(&args);
     assert_eq!(code, Some(0));
     assert_eq!(out.matches("finished before").count(), 2, "{out}");
+    // Quiet: the closing line only.
+    let quiet: Vec<&str> = args.iter().copied().chain(["-q"]).collect();
+    let (code, out, _) = kerf(&quiet);
+    assert_eq!(code, Some(0));
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(out.starts_with("table "), "{out}");
     let (code, _, err) = kerf(&[
         "fidelity",
         "scenes/awj/default_no_jet.ron",

@@ -44,6 +44,7 @@ fn reference(study: &Path, dir: &Path) -> (StudyFile, StudyOptions) {
         threads: 1,
         limit: None,
         keep_stale_physics: false,
+        quiet: false,
     };
     let n = file.cases.len();
     assert_eq!(run_study(&file, &opts).unwrap(), (n, n));

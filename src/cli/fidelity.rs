@@ -108,6 +108,7 @@ pub fn fidelity(
     models: &[String],
     out: Option<PathBuf>,
     threads: Option<usize>,
+    quiet: bool,
 ) -> Result<i32, KerfError> {
     let (base, case) = super::study::awj_case_and_sizes(file, "fidelity", sizes_um)?;
     let choices: Vec<ModelChoice> = if models.is_empty() {
@@ -145,18 +146,24 @@ pub fn fidelity(
                 .and_then(|t| serde_json::from_str::<FidelityRun>(&t).ok())
                 .is_some()
             {
-                println!("[{k}/{total}] {id}: finished before");
+                if !quiet {
+                    println!("[{k}/{total}] {id}: finished before");
+                }
                 continue;
             }
             let mut c = case.at_element_size(um * 1e-6);
             choice.apply(&mut c);
             if let Err(why) = c.choose_symmetry(&c.particle_probe()) {
-                println!("[{k}/{total}] {id}: skipped, {why}");
+                if !quiet {
+                    println!("[{k}/{total}] {id}: skipped, {why}");
+                }
                 continue;
             }
             let mut scene = SceneFile::from_awj_case(&base.path, base.source.clone(), c)?;
             scene.scene.output.channels = vec![Channel::Stats, Channel::Events];
-            println!("[{k}/{total}] {id} ...");
+            if !quiet {
+                println!("[{k}/{total}] {id} ...");
+            }
             let mut sim = Simulation::with_options(
                 scene,
                 SimOptions {
@@ -164,22 +171,24 @@ pub fn fidelity(
                     output: OutputTarget::File(cases.join(format!("{id}.mcap"))),
                 },
             )?;
-            let results = sim.run(|_| {})?;
+            let results = sim.run(crate::study::runner::progress_lines(&id, quiet))?;
             let run = FidelityRun {
                 id: id.clone(),
                 model: choice.name(),
                 element_size_m: um * 1e-6,
                 results,
             };
-            println!(
-                "  {} steps in {:.1} s: impact {:.2} m/s, eroded {:.4e} m^3, crater {:.2} um, rebound energy {:.4e} J",
-                run.results.steps,
-                run.results.wall_time_s,
-                run.impact_speed_m_s(),
-                run.eroded_volume_m3(),
-                run.crater_depth_m() * 1e6,
-                run.rebound_energy_j()
-            );
+            if !quiet {
+                println!(
+                    "  {} steps in {:.1} s: impact {:.2} m/s, eroded {:.4e} m^3, crater {:.2} um, rebound energy {:.4e} J",
+                    run.results.steps,
+                    run.results.wall_time_s,
+                    run.impact_speed_m_s(),
+                    run.eroded_volume_m3(),
+                    run.crater_depth_m() * 1e6,
+                    run.rebound_energy_j()
+                );
+            }
             let tmp = json.with_extension("json.partial");
             let text = serde_json::to_string_pretty(&run).expect("results serialise");
             std::fs::write(&tmp, text).map_err(|e| io(&tmp, e))?;

@@ -104,6 +104,9 @@ pub enum Command {
         /// Worker threads per run (default: all cores).
         #[arg(long, value_parser = parse_threads)]
         threads: Option<usize>,
+        /// No line per rung and no progress lines: only errors and the closing line.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Run an AWJ case with each model choice (elastic or rigid particle; full, half or
     /// quarter model) at a few element sizes: impact velocity, eroded volume, crater depth
@@ -124,6 +127,9 @@ pub enum Command {
         /// Worker threads per run (default: all cores).
         #[arg(long, value_parser = parse_threads)]
         threads: Option<usize>,
+        /// No line per run and no progress lines: only errors and the closing line.
+        #[arg(long, short)]
+        quiet: bool,
     },
 }
 
@@ -231,14 +237,16 @@ fn run_command() -> i32 {
             sizes,
             out,
             threads,
-        } => study::converge(&case, &sizes, out, threads),
+            quiet,
+        } => study::converge(&case, &sizes, out, threads, quiet),
         Command::Fidelity {
             case,
             sizes,
             models,
             out,
             threads,
-        } => fidelity::fidelity(&case, &sizes, &models, out, threads),
+            quiet,
+        } => fidelity::fidelity(&case, &sizes, &models, out, threads, quiet),
     };
     match result {
         Ok(code) => code,

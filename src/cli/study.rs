@@ -48,6 +48,10 @@ pub struct StudyArgs {
     /// rerun them). For a change known to leave the figures alone.
     #[arg(long)]
     pub keep_stale_physics: bool,
+    /// No line per case and no progress lines (by default each running case reports
+    /// every minute): only errors and the closing line.
+    #[arg(long, short)]
+    pub quiet: bool,
     /// Write a Slurm job-array script for the unfinished cases into this folder (one case
     /// per array task) and stop; see docs/cluster.md.
     #[arg(long, value_name = "DIR")]
@@ -112,6 +116,7 @@ pub fn study(args: &StudyArgs) -> Result<i32, KerfError> {
     }
     opts.limit = args.limit;
     opts.keep_stale_physics = args.keep_stale_physics;
+    opts.quiet = args.quiet;
     if let Some(dir) = &args.slurm {
         let request = crate::study::slurm::SlurmRequest {
             dir: dir.clone(),
@@ -185,6 +190,7 @@ pub fn converge(
     sizes_um: &[f64],
     out: Option<PathBuf>,
     threads: Option<usize>,
+    quiet: bool,
 ) -> Result<i32, KerfError> {
     let (base, case) = awj_case_and_sizes(file, "converge", sizes_um)?;
     let dir =
@@ -201,7 +207,9 @@ pub fn converge(
         let mut scene = SceneFile::from_awj_case(&base.path, base.source.clone(), c)?;
         scene.scene.output.channels = vec![Channel::Stats, Channel::Events];
         let mcap = dir.join(format!("h{um}um.mcap"));
-        println!("element size {um} um ...");
+        if !quiet {
+            println!("element size {um} um ...");
+        }
         let mut sim = Simulation::with_options(
             scene,
             SimOptions {
@@ -209,7 +217,10 @@ pub fn converge(
                 output: OutputTarget::File(mcap.clone()),
             },
         )?;
-        let r = sim.run(|_| {})?;
+        let r = sim.run(crate::study::runner::progress_lines(
+            &format!("{um} um"),
+            quiet,
+        ))?;
         let run = RunFile::open(&mcap)?;
         // Strain energy of the model: the solids' internal energy, largest over the run.
         let max_strain = run
@@ -233,14 +244,16 @@ pub fn converge(
             wall_time_s: r.wall_time_s,
             steps: r.steps,
         };
-        println!(
-            "  {} steps, {:.1} s: max strain energy {:.4e} J, eroded {:.4e} m^3, impact {:.2} m/s",
-            rung.steps,
-            rung.wall_time_s,
-            rung.max_strain_energy_j,
-            rung.eroded_volume_m3,
-            rung.impact_speed_m_s
-        );
+        if !quiet {
+            println!(
+                "  {} steps, {:.1} s: max strain energy {:.4e} J, eroded {:.4e} m^3, impact {:.2} m/s",
+                rung.steps,
+                rung.wall_time_s,
+                rung.max_strain_energy_j,
+                rung.eroded_volume_m3,
+                rung.impact_speed_m_s
+            );
+        }
         rungs.push(rung);
         // After every rung: a long ladder cut short keeps what it measured.
         write_convergence(&rungs, &dir)?;

@@ -93,6 +93,8 @@ pub struct StudyOptions {
     /// figures alone, such as a refactor the tests show bit-identical). Results made for
     /// other case settings are rerun regardless.
     pub keep_stale_physics: bool,
+    /// No line per case and no progress lines: only errors and the closing line.
+    pub quiet: bool,
 }
 
 impl StudyOptions {
@@ -108,6 +110,32 @@ impl StudyOptions {
             threads: 1,
             limit: None,
             keep_stale_physics: false,
+            quiet: false,
+        }
+    }
+}
+
+/// Seconds between the progress lines of a long run.
+pub const PROGRESS_EVERY_S: f64 = 60.0;
+
+/// A progress callback for `Simulation::run` that prints a line for `label` every
+/// [`PROGRESS_EVERY_S`] of wall time (none when `quiet`): where the run is in simulated
+/// time and steps, so a study or ladder of runs that take tens of minutes each shows it is
+/// alive.
+pub fn progress_lines(label: &str, quiet: bool) -> impl FnMut(&crate::Progress) + use<> {
+    let label = label.to_string();
+    let mut next = PROGRESS_EVERY_S;
+    move |p: &crate::Progress| {
+        if !quiet && p.wall_s >= next {
+            next = p.wall_s + PROGRESS_EVERY_S;
+            println!(
+                "  {label}: step {}, t = {:.4e} of {:.4e} s ({:.0}%), {:.0} s",
+                p.step,
+                p.time_s,
+                p.end_time_s,
+                100.0 * p.time_s / p.end_time_s.max(f64::MIN_POSITIVE),
+                p.wall_s
+            );
         }
     }
 }
@@ -238,7 +266,7 @@ pub fn run_case(
             output: OutputTarget::File(mcap),
         },
     )?;
-    let results = sim.run(|_| {})?;
+    let results = sim.run(progress_lines(&case.id, opts.quiet))?;
     let out = CaseResult {
         id: case.id.clone(),
         group: case.group.clone(),
@@ -323,6 +351,9 @@ pub fn run_study(study: &StudyFile, opts: &StudyOptions) -> Result<(usize, usize
                     match run_case(study, case, opts) {
                         Ok(r) => {
                             let n = ran.fetch_add(1, Ordering::SeqCst) + 1;
+                            if opts.quiet {
+                                continue;
+                            }
                             println!(
                                 "[{n}/{}] {} ({}): {} in {:.1} s, {} steps; {}",
                                 pending.len(),
