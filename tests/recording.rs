@@ -332,18 +332,33 @@ fn every_channel_parses_as_foxglove_does() {
                 .as_ref()
                 .expect("every channel has a schema");
             assert_eq!(schema.encoding, "jsonschema", "{}", m.channel.topic);
-            let parsed = schemas.entry(m.channel.topic.clone()).or_insert_with(|| {
+            let (parsed, validator) = schemas.entry(m.channel.topic.clone()).or_insert_with(|| {
                 let v: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
                 let mut breaks = Vec::new();
                 foxglove_rule_breaks(&v, &schema.name, &mut breaks);
                 assert!(breaks.is_empty(), "{}: {breaks:#?}", m.channel.topic);
-                v
+                let validator = jsonschema::validator_for(&v)
+                    .unwrap_or_else(|e| panic!("{}: not a JSON schema: {e}", m.channel.topic));
+                (v, validator)
             });
             let value: serde_json::Value = serde_json::from_slice(&m.data)
                 .unwrap_or_else(|e| panic!("{}: not JSON: {e}", m.channel.topic));
             let mut wrong = Vec::new();
             mismatches(parsed, &value, &m.channel.topic, &mut wrong);
             assert!(wrong.is_empty(), "{wrong:#?}");
+            // And by the standard's own rules.
+            let errors: Vec<String> = validator
+                .iter_errors(&value)
+                .take(5)
+                .map(|e| format!("{} at {}", e, e.instance_path))
+                .collect();
+            assert!(errors.is_empty(), "{}: {errors:#?}", m.channel.topic);
+            if m.channel.topic == "/stats" {
+                // The validator does check: a time that is not a number is refused.
+                let mut bad = value.clone();
+                bad["time_s"] = serde_json::json!("late");
+                assert!(!validator.is_valid(&bad));
+            }
             topics.insert(
                 m.channel
                     .topic
