@@ -211,7 +211,9 @@ pub fn write_pictures(file: &Path, dir: &Path, times: &[f64]) -> Result<i32, Ker
             let spacing = typical_spacing(&p, &near);
             let slab: Vec<usize> = near
                 .into_iter()
-                .filter(|&i| (z[i] - centre.z).abs() <= 0.5 * spacing)
+                // The layers next to the section plane: a lattice whose layers sit half a
+                // spacing off it (a symmetry plane) would lose them to round-off at 0.5.
+                .filter(|&i| (z[i] - centre.z).abs() <= 0.75 * spacing)
                 .collect();
             for (field, label, scale, unit) in [
                 ("speed", "water_speed", 1.0, "speed (m/s)"),
