@@ -10,7 +10,7 @@ use bevy_ecs::schedule::{
 };
 use bevy_ecs::system::{RunSystemOnce, ScheduleSystem};
 use kerf_systems::components::*;
-use kerf_systems::contact::Walls;
+use kerf_systems::contact::{BodyContact, Walls};
 use kerf_systems::diagnostics::EnergyReport;
 use kerf_systems::resources::*;
 use kerf_systems::solid::SolidWorkspace;
@@ -486,7 +486,30 @@ impl Simulation {
         let walls = self.world.get_resource::<Walls>();
         for rule in &time.stop_when {
             match rule {
-                StopRule::ContactEnded { body, delay } => {
+                StopRule::ContactEnded {
+                    body,
+                    with: Some(other),
+                    delay,
+                } => {
+                    let contact = self.world.get_resource::<BodyContact>();
+                    let ended = contact.into_iter().flat_map(|c| c.pairs.iter()).any(|p| {
+                        let (a, b) = (&p.names.0, &p.names.1);
+                        ((a == body && b == other) || (a == other && b == body))
+                            && p.first_contact.is_some()
+                            && p.contacts == 0
+                            && p.last_contact_s.is_some_and(|t| clock.time_s >= t + delay)
+                    });
+                    if ended {
+                        return Some(RunStatus::Stopped(format!(
+                            "'{body}' left contact with '{other}' and {delay:.3e} s passed"
+                        )));
+                    }
+                }
+                StopRule::ContactEnded {
+                    body,
+                    with: None,
+                    delay,
+                } => {
                     let Some(id) = self
                         .scene
                         .scene

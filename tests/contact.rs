@@ -282,3 +282,43 @@ fn contact_follows_the_faces_erosion_exposes() {
         "the sphere is still digging, slower"
     );
 }
+
+/// A body-on-body impact stops itself when the contact ends (`ContactEnded` with `with`):
+/// the C1 Hertz sphere leaves the block after about t_c (19 us at 20 m/s, here 18.6 us)
+/// and the run stops 1 us later, well before its 25 us end time, with the rebound already
+/// at its final speed.
+#[test]
+fn a_body_on_body_impact_stops_when_the_contact_ends() {
+    let scene = load_scene(
+        "validation/c1_hertz_sphere_on_block.ron",
+        &[(
+            "time: (end_time: 25e-6)",
+            "time: (end_time: 25e-6, stop_when: [ContactEnded(body: \"sphere\", with: \"block\", delay: 1e-6)])",
+        )],
+    );
+    let (results, _) = run(scene, "c1_contact_ended");
+    assert_eq!(results.status, "stopped", "{}", results.reason);
+    assert!(
+        results
+            .reason
+            .contains("'sphere' left contact with 'block'"),
+        "{}",
+        results.reason
+    );
+    let pair = results
+        .contacts
+        .iter()
+        .find(|c| c.first == "block" || c.second == "block")
+        .expect("the pair touched");
+    let last = pair.last_contact_s.unwrap();
+    assert!(
+        results.end_time_s >= last + 1e-6 && results.end_time_s < last + 1.1e-6,
+        "{} s, last contact {last} s",
+        results.end_time_s
+    );
+    assert!(results.end_time_s < 25e-6);
+    assert!(
+        results.bodies[0].final_velocity_m_s[1] > 19.0,
+        "the sphere is on its way back"
+    );
+}

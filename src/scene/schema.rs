@@ -877,8 +877,14 @@ fn default_safety_factor() -> f64 {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum StopRule {
-    /// Stop `delay` seconds after `body` has lost contact with every wall it touched.
-    ContactEnded { body: String, delay: f64 },
+    /// Stop `delay` seconds after `body` has lost contact with every wall it touched, or,
+    /// with `with`, with that other body (after touching it).
+    ContactEnded {
+        body: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        with: Option<String>,
+        delay: f64,
+    },
     /// With `impact` measurements: stop once the projectile has rebounded (out of contact
     /// with the target for `rebound_delay` s, moving away) or, after first contact, its
     /// kinetic energy has changed by less than `tolerance` (of its impact kinetic energy)

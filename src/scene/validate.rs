@@ -497,9 +497,16 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
     for (i, rule) in t.stop_when.iter().enumerate() {
         let p = tp.field("stop_when").index(i);
         match rule {
-            StopRule::ContactEnded { body, delay } => {
+            StopRule::ContactEnded { body, with, delay } => {
                 if !body_exists(body) {
                     c.fail(p.field("body"), format!("unknown body '{body}'"));
+                }
+                if let Some(other) = with {
+                    if !body_exists(other) {
+                        c.fail(p.field("with"), format!("unknown body '{other}'"));
+                    } else if other == body {
+                        c.fail(p.field("with"), "`with` must name another body than `body`");
+                    }
                 }
                 c.non_negative(p.field("delay"), "delay (s)", *delay);
             }
