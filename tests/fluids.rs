@@ -42,7 +42,14 @@ fn mean_over(
 /// (under 0.5% at c0 = 15 sqrt(gH)).
 #[test]
 fn f1_hydrostatic_column_floor_pressure_and_profile() {
-    let scene = load_scene("validation/f1_hydrostatic_column.ron", &[]);
+    // The free surface's height measured as a front along +y (output.fronts).
+    let scene = load_scene(
+        "validation/f1_hydrostatic_column.ron",
+        &[(
+            "channels: [Stats, Events, Particles])",
+            "channels: [Stats, Events, Particles], fronts: [(body: \"column\", axis: Y)])",
+        )],
+    );
     let (h, g, rho0, area) = (0.1, 9.81, 1000.0, 0.03 * 0.03);
     let (results, file) = run(scene, "f1_hydrostatic");
     assert_eq!(results.status, "completed", "{}", results.reason);
@@ -78,6 +85,15 @@ fn f1_hydrostatic_column_floor_pressure_and_profile() {
     assert!(worst_profile < 0.02);
     // No drift: the surface stays within a tenth of a spacing.
     assert!((top - 0.0975).abs() < 0.0005);
+    // The front: the top layer plus half a spacing, the column's height, in every record.
+    for s in &file.stats {
+        let front = s.fluids[0].front_m.expect("front measured");
+        assert!(
+            (front - h).abs() < 0.0005,
+            "front {front} m at {} s",
+            s.time_s
+        );
+    }
 }
 
 /// Median of the first wall's normal force over the stats with `t0 <= time < t1`.
@@ -230,30 +246,19 @@ fn f3_poiseuille_start_up_profile() {
     }
 }
 
-/// Front of the dam break: the furthest particle within the bottom third of the initial
-/// column height (the front runs along the floor), plus half a spacing (the particle's own
-/// extent).
-fn dam_break_front(snap: &kerf::record::reader::Snapshot, height: f64, dx: f64) -> f64 {
-    let c = snap.cloud.columns().unwrap();
-    let (x, y) = (c.get("x").unwrap(), c.get("y").unwrap());
-    x.iter()
-        .zip(y)
-        .filter(|(_, y)| **y < height / 6.0)
-        .map(|(x, _)| *x)
-        .fold(0.0, f64::max)
-        + 0.5 * dx
-}
-
 /// F2: dam break front against Koshizuka and Oka's measurements, within 5% at each listed
-/// time (the tolerance). Ignored: kerf runs ahead of the measurement at 20 particles
-/// across the column (-2.2%, +7.3%, +8.9%, +13.9%, +7.2% at the five times with a no-slip
-/// floor; free slip ran further ahead), and the run takes about a minute. Reported in the
-/// issue's closing note; run it with `cargo test --release -- --ignored f2`.
+/// time (the tolerance). The front is kerf's own measurement (`output.fronts`, the
+/// largest connected body of particles, so spray ahead of the surge does not count).
+/// Ignored: kerf runs ahead of the measurement at 20 particles across the column. Measured
+/// 2026-12-17: -2.2%, +7.0%, +9.4%, +14.3%, +9.7% at the five times with a no-slip floor
+/// (the furthest particle in the bottom sixth of the column gave -2.2%, +7.3%, +8.9%,
+/// +13.9%, +7.2%: the lead is the surge itself, not spray; free slip ran further ahead).
+/// The run takes one to two minutes; `cargo test --release -- --ignored f2` runs it.
 #[test]
-#[ignore = "misses the 5% tolerance (up to +13.9%); see the doc comment"]
+#[ignore = "misses the 5% tolerance (up to +14.3%); see the doc comment"]
 fn f2_dam_break_front() {
     let scene = load_scene("validation/f2_dam_break.ron", &[]);
-    let (l, g, dx) = (0.146f64, 9.81f64, 0.0073);
+    let (l, g) = (0.146f64, 9.81f64);
     let (results, file) = run(scene, "f2_dam_break");
     assert_eq!(results.status, "completed", "{}", results.reason);
     let scale = (2.0 * g / l).sqrt();
@@ -266,12 +271,14 @@ fn f2_dam_break_front() {
         (3.096, 3.624),
     ] {
         let t = t_ref / scale;
-        let snap = file
-            .particle_snapshots
+        // The front `kerf` measures (`output.fronts`): the furthest particle of the largest
+        // connected body, spray excluded, plus half a spacing.
+        let stats = file
+            .stats
             .iter()
             .min_by(|a, b| (a.time_s - t).abs().total_cmp(&(b.time_s - t).abs()))
             .unwrap();
-        let z = dam_break_front(snap, 2.0 * l, dx) / l;
+        let z = stats.fluids[0].front_m.expect("front measured") / l;
         println!(
             "F2 dam break at T {t_ref}: Z {z:.3} vs {z_ref} ({:+.1}%)",
             100.0 * rel(z, z_ref)

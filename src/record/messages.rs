@@ -145,6 +145,10 @@ pub struct FluidStats {
     /// Pair interactions of the step's force evaluation (all fluids) and ghost particles.
     pub pair_interactions: u64,
     pub ghosts: u64,
+    /// The front along the axis the scene's `output.fronts` names (m), when it names this
+    /// body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub front_m: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

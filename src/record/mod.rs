@@ -66,6 +66,8 @@ pub struct RecordConfig {
     pub surface_field: SurfaceField,
     /// Log seconds per simulated second ([`log_time_scale`]).
     pub log_time_scale: f64,
+    /// Fluid fronts measured into `/stats`.
+    pub fronts: Vec<crate::scene::schema::FrontSpec>,
 }
 
 impl RecordConfig {
@@ -78,6 +80,7 @@ impl RecordConfig {
             channels: o.channels.iter().copied().collect(),
             surface_field: o.surface_field,
             log_time_scale: log_time_scale(o, end_time_s),
+            fronts: o.fronts.clone(),
         }
     }
 }

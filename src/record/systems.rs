@@ -183,6 +183,7 @@ pub fn stats_record(
                 wall_reflections: f.wall_reflections,
                 pair_interactions: counters.map_or(0, |c| c.pair_interactions),
                 ghosts: counters.map_or(0, |c| c.ghosts),
+                front_m: None,
             })
             .collect(),
         stage_time_s: timings.seconds.to_vec(),
@@ -191,6 +192,37 @@ pub fn stats_record(
             .map_or(0.0, |t| t.elapsed().as_secs_f64()),
         counts: timings.counts,
         wall_time_s: started.elapsed().as_secs_f64(),
+    }
+}
+
+/// The fronts the scene asks for, into the fluids of `stats` (`front_m`).
+fn fluid_fronts(
+    fronts: &[crate::scene::schema::FrontSpec],
+    ws: &SphWorkspace,
+    particles: &Query<(&ParticleSlot, &Position), With<SphParticle>>,
+    stats: &mut StatsRecord,
+) {
+    if fronts.is_empty() {
+        return;
+    }
+    let mut x = vec![glam::DVec3::ZERO; ws.particle_count()];
+    for (slot, p) in particles.iter() {
+        if let Some(s) = x.get_mut(slot.0 as usize) {
+            *s = p.0;
+        }
+    }
+    for spec in fronts {
+        let Some(fluid) = ws.fluids.iter().find(|f| f.name == spec.body) else {
+            continue;
+        };
+        let range = fluid.particles.start as usize..fluid.particles.end as usize;
+        let mut axis = glam::DVec3::ZERO;
+        axis[spec.axis.index()] = 1.0;
+        let front = crate::measure::front::fluid_front(&x[range], 2.0 * fluid.h0_m, axis)
+            .map(|f| f + 0.5 * fluid.spacing_m);
+        if let Some(s) = stats.fluids.iter_mut().find(|s| s.name == spec.body) {
+            s.front_m = front;
+        }
     }
 }
 
@@ -211,6 +243,7 @@ pub fn record_stats_and_events(
     sph: Option<Res<SphWorkspace>>,
     contacts: Option<Res<kerf_systems::contact::BodyContact>>,
     whole: Option<Res<super::whole_model::ModelSymmetry>>,
+    particles: Query<(&ParticleSlot, &Position), With<SphParticle>>,
 ) {
     // The first steps are left out, as the energy check leaves them: a velocity imposed at
     // the start dominates energies that are still tiny.
@@ -251,6 +284,9 @@ pub fn record_stats_and_events(
             contacts.as_deref(),
             tracker.started,
         );
+        if let Some(ws) = sph.as_deref() {
+            fluid_fronts(&recorder.config.fronts, ws, &particles, &mut stats);
+        }
         if let Some(whole) = whole.as_deref() {
             whole.stats(&mut stats);
         }

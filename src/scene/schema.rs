@@ -927,6 +927,20 @@ pub struct Output {
     /// scale (`log_time_scale`), and kerf's reader divides it out.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub log_time_scale: Option<f64>,
+    /// Fluid fronts to measure into `/stats` (`fluids[].front_m`): for each, the furthest
+    /// point along +`axis` of the body's largest connected body of particles (particles
+    /// linked closer than the kernel's support `2 h0`, so spray that has left the bulk is
+    /// not the front), plus half a spacing (the particle's own extent).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fronts: Vec<FrontSpec>,
+}
+
+/// A fluid front to measure: `(body: "column", axis: X)`.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FrontSpec {
+    pub body: String,
+    pub axis: Axis,
 }
 
 fn default_stats_every() -> u64 {
@@ -963,6 +977,7 @@ impl Default for Output {
             channels: all_channels(),
             surface_field: SurfaceField::default(),
             log_time_scale: None,
+            fronts: Vec::new(),
         }
     }
 }

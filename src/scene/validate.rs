@@ -558,6 +558,18 @@ pub fn validate(scene: &Scene) -> Vec<Issue> {
             c.fail(op.field(name), format!("{name} must be at least 1"));
         }
     }
+    for (i, front) in o.fronts.iter().enumerate() {
+        let is_fluid = scene
+            .bodies
+            .iter()
+            .any(|b| b.name() == front.body && matches!(b, Body::Fluid(_)));
+        if !is_fluid {
+            c.fail(
+                op.field("fronts").index(i).field("body"),
+                format!("'{}' is not a fluid body of the scene", front.body),
+            );
+        }
+    }
     if let Some(scale) = o.log_time_scale {
         c.positive(op.field("log_time_scale"), "log time scale", scale);
         if scale * scene.time.end_time * 1e9 > crate::record::MAX_LOG_TIME_NS {
