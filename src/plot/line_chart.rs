@@ -94,11 +94,15 @@ impl LineChart {
                         && q.0.is_finite()
                         && q.1.is_finite()
                     {
-                        chart.draw_series(std::iter::once(Text::new(
-                            pretty(label),
-                            q,
-                            (SANS, 11).into_font().color(&color),
-                        )))?;
+                        // Beside the marker, up and to the right of it.
+                        chart.draw_series(std::iter::once(
+                            EmptyElement::at(q)
+                                + Text::new(
+                                    pretty(label),
+                                    (6, -15),
+                                    (SANS, 11).into_font().color(&color),
+                                ),
+                        ))?;
                     }
                 }
             }
