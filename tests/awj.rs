@@ -158,6 +158,47 @@ fn the_study_file_expands_to_the_108_runs_of_model_md() {
     assert_eq!(g6.case.abrasive.shape.label(), "trapezoidal");
 }
 
+/// The sensitivity study sets one modelling assumption per case: the material's damage
+/// parameters and the contact options reach the expanded case, the rest stays the
+/// reference's.
+#[test]
+fn the_sensitivity_study_sets_one_assumption_at_a_time() {
+    use kerf::scene::schema::Material;
+    let study =
+        StudyFile::load(scene_path("awj/sensitivity.ron")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(study.cases.len(), 18);
+    let damage = |id: &str| {
+        let case = &study.cases.iter().find(|c| c.id == id).unwrap().case;
+        let Material::JohnsonCook { damage, .. } = &case.materials[&case.workpiece.material] else {
+            panic!("not Johnson-Cook")
+        };
+        (
+            damage.unwrap(),
+            case.contact,
+            case.resolution_scale,
+            case.jet.is_some(),
+        )
+    };
+    let (d, contact, scale, jet) = damage("g1_floor0.15_jet");
+    assert_eq!(
+        (d.failure_strain_floor, d.triaxiality_cutoff),
+        (0.15, -10.0)
+    );
+    assert_eq!(
+        (contact.friction, contact.penalty_scale, scale, jet),
+        (0.1, 1.0, 1.5, true)
+    );
+    let (d, _, _, jet) = damage("g2_cutoff-1.5_nojet");
+    assert_eq!(
+        (d.failure_strain_floor, d.triaxiality_cutoff, jet),
+        (0.2481, -1.5, false)
+    );
+    let (_, contact, _, _) = damage("g3_mu0.3_jet");
+    assert_eq!(contact.friction, 0.3);
+    let (_, contact, _, _) = damage("g4_penalty2_nojet");
+    assert_eq!(contact.penalty_scale, 2.0);
+}
+
 /// A two-case study over a tiny, quick base (particle alone, 40 steps).
 fn tiny_study(dir: &std::path::Path) -> PathBuf {
     tiny_study_at(dir, "0.1e-3, 0.2e-3")

@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::KerfError;
 use crate::scene::awj::{AwjCase, JetSpeed, Shape};
+use crate::scene::schema::{Damage, Material};
 use crate::scene::{
     FieldPath, Issue, LocatedIssue, SceneError, SourceMap, locate_issues, ron_options, syntax_error,
 };
@@ -84,6 +85,15 @@ pub enum Param {
     Jet(bool),
     Shape(Shape),
     ResolutionScale(f64),
+    /// The workpiece's Johnson-Cook failure-strain floor in compression (its material's
+    /// `damage.failure_strain_floor`), for sensitivity studies of the assumption.
+    FailureStrainFloor(f64),
+    /// The workpiece's triaxiality cut-off (`damage.triaxiality_cutoff`): no damage below it.
+    TriaxialityCutoff(f64),
+    /// Particle-workpiece Coulomb friction (`contact.friction`).
+    Friction(f64),
+    /// Contact penalty scale (`contact.penalty_scale`).
+    PenaltyScale(f64),
 }
 
 /// The levels of one parameter.
@@ -97,6 +107,10 @@ pub enum Levels {
     Jet(Vec<bool>),
     Shape(Vec<Shape>),
     ResolutionScale(Vec<f64>),
+    FailureStrainFloor(Vec<f64>),
+    TriaxialityCutoff(Vec<f64>),
+    Friction(Vec<f64>),
+    PenaltyScale(Vec<f64>),
 }
 
 /// Which parameter (chart axes, series and filters).
@@ -110,6 +124,10 @@ pub enum ParamKind {
     Jet,
     Shape,
     ResolutionScale,
+    FailureStrainFloor,
+    TriaxialityCutoff,
+    Friction,
+    PenaltyScale,
 }
 
 /// A measured figure of a case.
@@ -153,6 +171,14 @@ impl Levels {
             Levels::Jet(v) => v.iter().map(|x| Param::Jet(*x)).collect(),
             Levels::Shape(v) => v.iter().map(|x| Param::Shape(*x)).collect(),
             Levels::ResolutionScale(v) => v.iter().map(|x| Param::ResolutionScale(*x)).collect(),
+            Levels::FailureStrainFloor(v) => {
+                v.iter().map(|x| Param::FailureStrainFloor(*x)).collect()
+            }
+            Levels::TriaxialityCutoff(v) => {
+                v.iter().map(|x| Param::TriaxialityCutoff(*x)).collect()
+            }
+            Levels::Friction(v) => v.iter().map(|x| Param::Friction(*x)).collect(),
+            Levels::PenaltyScale(v) => v.iter().map(|x| Param::PenaltyScale(*x)).collect(),
         }
     }
 
@@ -172,6 +198,10 @@ impl Param {
             Param::Jet(_) => ParamKind::Jet,
             Param::Shape(_) => ParamKind::Shape,
             Param::ResolutionScale(_) => ParamKind::ResolutionScale,
+            Param::FailureStrainFloor(_) => ParamKind::FailureStrainFloor,
+            Param::TriaxialityCutoff(_) => ParamKind::TriaxialityCutoff,
+            Param::Friction(_) => ParamKind::Friction,
+            Param::PenaltyScale(_) => ParamKind::PenaltyScale,
         }
     }
 
@@ -198,6 +228,10 @@ impl Param {
             Param::Jet(false) => case.jet = None,
             Param::Shape(s) => case.abrasive.shape = s,
             Param::ResolutionScale(k) => case.resolution_scale = k,
+            Param::FailureStrainFloor(v) => workpiece_damage(case)?.failure_strain_floor = v,
+            Param::TriaxialityCutoff(v) => workpiece_damage(case)?.triaxiality_cutoff = v,
+            Param::Friction(v) => case.contact.friction = v,
+            Param::PenaltyScale(v) => case.contact.penalty_scale = v,
         }
         Ok(())
     }
@@ -210,7 +244,11 @@ impl Param {
             | Param::ImpactAngle(v)
             | Param::TraverseSpeed(v)
             | Param::PumpPressure(v)
-            | Param::ResolutionScale(v) => Value::Number(v),
+            | Param::ResolutionScale(v)
+            | Param::FailureStrainFloor(v)
+            | Param::TriaxialityCutoff(v)
+            | Param::Friction(v)
+            | Param::PenaltyScale(v) => Value::Number(v),
             Param::Jet(j) => jet_value(j),
             Param::Shape(s) => Value::Text(s.label().into()),
         }
@@ -228,6 +266,10 @@ impl Param {
             Param::Jet(j) => if j { "jet" } else { "nojet" }.into(),
             Param::Shape(s) => s.label().into(),
             Param::ResolutionScale(k) => format!("x{}", num(k)),
+            Param::FailureStrainFloor(v) => format!("floor{}", num(v)),
+            Param::TriaxialityCutoff(v) => format!("cutoff{}", num(v)),
+            Param::Friction(v) => format!("mu{}", num(v)),
+            Param::PenaltyScale(v) => format!("penalty{}", num(v)),
         }
     }
 }
@@ -282,6 +324,35 @@ pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
         ParamKind::Jet => jet_value(case.jet.is_some()),
         ParamKind::Shape => Value::Text(case.abrasive.shape.label().into()),
         ParamKind::ResolutionScale => Value::Number(case.resolution_scale),
+        ParamKind::FailureStrainFloor => {
+            Value::Number(workpiece_damage_of(case).map_or(f64::NAN, |d| d.failure_strain_floor))
+        }
+        ParamKind::TriaxialityCutoff => {
+            Value::Number(workpiece_damage_of(case).map_or(f64::NAN, |d| d.triaxiality_cutoff))
+        }
+        ParamKind::Friction => Value::Number(case.contact.friction),
+        ParamKind::PenaltyScale => Value::Number(case.contact.penalty_scale),
+    }
+}
+
+/// The Johnson-Cook damage of the workpiece's material, if it has one.
+fn workpiece_damage_of(case: &AwjCase) -> Option<&Damage> {
+    match case.materials.get(&case.workpiece.material)? {
+        Material::JohnsonCook { damage, .. } => damage.as_ref(),
+        _ => None,
+    }
+}
+
+/// The same, to set: an error when the workpiece has no Johnson-Cook damage.
+fn workpiece_damage(case: &mut AwjCase) -> Result<&mut Damage, String> {
+    let name = case.workpiece.material.clone();
+    match case.materials.get_mut(&name) {
+        Some(Material::JohnsonCook {
+            damage: Some(d), ..
+        }) => Ok(d),
+        _ => Err(format!(
+            "the workpiece's material '{name}' has no Johnson-Cook damage to set"
+        )),
     }
 }
 

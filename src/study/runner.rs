@@ -465,6 +465,10 @@ fn param_symbol(k: ParamKind) -> &'static str {
         ParamKind::TraverseSpeed => "v_f",
         ParamKind::PumpPressure => "p",
         ParamKind::ResolutionScale => "scale",
+        ParamKind::FailureStrainFloor => "floor",
+        ParamKind::TriaxialityCutoff => "cut-off",
+        ParamKind::Friction => "mu",
+        ParamKind::PenaltyScale => "penalty",
         ParamKind::Jet | ParamKind::Shape => "",
     }
 }
@@ -479,6 +483,10 @@ fn param_label(k: ParamKind) -> &'static str {
         ParamKind::Jet => "jet",
         ParamKind::Shape => "shape",
         ParamKind::ResolutionScale => "resolution scale",
+        ParamKind::FailureStrainFloor => "failure-strain floor in compression",
+        ParamKind::TriaxialityCutoff => "triaxiality cut-off",
+        ParamKind::Friction => "particle-plate friction coefficient",
+        ParamKind::PenaltyScale => "contact penalty scale",
     }
 }
 
@@ -584,7 +592,7 @@ fn caption(chart: &Chart, all: &[(&Case, CaseResult)]) -> String {
     )
 }
 
-const COLUMNS: [ParamKind; 8] = [
+const COLUMNS: [ParamKind; 12] = [
     ParamKind::VerticalDistance,
     ParamKind::RadialPosition,
     ParamKind::ImpactAngle,
@@ -593,7 +601,29 @@ const COLUMNS: [ParamKind; 8] = [
     ParamKind::Jet,
     ParamKind::Shape,
     ParamKind::ResolutionScale,
+    ParamKind::FailureStrainFloor,
+    ParamKind::TriaxialityCutoff,
+    ParamKind::Friction,
+    ParamKind::PenaltyScale,
 ];
+
+/// A parameter's column in the results table (SI units in the name).
+fn column_name(k: ParamKind) -> &'static str {
+    match k {
+        ParamKind::VerticalDistance => "vertical_distance_m",
+        ParamKind::RadialPosition => "radial_position_m",
+        ParamKind::ImpactAngle => "impact_angle_deg",
+        ParamKind::TraverseSpeed => "traverse_speed_m_s",
+        ParamKind::PumpPressure => "pump_pressure_pa",
+        ParamKind::Jet => "jet",
+        ParamKind::Shape => "shape",
+        ParamKind::ResolutionScale => "resolution_scale",
+        ParamKind::FailureStrainFloor => "failure_strain_floor",
+        ParamKind::TriaxialityCutoff => "triaxiality_cutoff",
+        ParamKind::Friction => "friction",
+        ParamKind::PenaltyScale => "penalty_scale",
+    }
+}
 
 /// The results table: one row per finished case, parameters then measurements (SI).
 pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfError> {
@@ -606,11 +636,12 @@ pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfE
             ]
         })
         .collect();
+    let params: Vec<&str> = COLUMNS.iter().map(|k| column_name(*k)).collect();
     let mut out = format!(
-        "group,case,vertical_distance_m,radial_position_m,impact_angle_deg,traverse_speed_m_s,pump_pressure_pa,jet,shape,resolution_scale,\
-         status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,{},rebound_kinetic_energy_j,rebound_rule,final_kinetic_energy_j,\
+        "group,case,{},status,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,{},rebound_kinetic_energy_j,rebound_rule,final_kinetic_energy_j,\
          crater_depth_m,crater_width_m,displaced_volume_m3,pile_up_volume_m3,surface_crater_depth_m,surface_crater_width_m,\
          surface_crater_width_z_m,surrounding_dent_m,impact_shift_m,model,steps,wall_time_s,threads,kerf_commit,kerf_physics\n",
+        params.join(","),
         by_cause.join(",")
     );
     for (case, r) in all {
