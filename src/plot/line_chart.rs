@@ -37,7 +37,16 @@ pub struct LineChart {
     pub empty_note: String,
 }
 
-const LEGEND_PX: u32 = 210;
+/// The legend's width: enough for the longest series name at the legend's 13 px text
+/// (about 7 px a character), within bounds.
+fn legend_px(series: &[(String, Vec<(f64, f64)>)]) -> u32 {
+    let longest = series
+        .iter()
+        .map(|(n, _)| pretty(n).chars().count())
+        .max()
+        .unwrap_or(0);
+    (44 + 7 * longest as u32).clamp(150, 340)
+}
 
 impl LineChart {
     pub fn render(&self) -> Canvas {
@@ -113,7 +122,7 @@ impl LineChart {
 
 impl Picture for LineChart {
     fn size(&self) -> (u32, u32) {
-        (820, 500)
+        (880, 500)
     }
 
     fn draw<DB: DrawingBackend>(
@@ -123,7 +132,7 @@ impl Picture for LineChart {
         root.fill(&WHITE)?;
         let body = header(root, &self.title, &self.caption)?;
         let (w, _) = body.dim_in_pixel();
-        let (plot, legend) = body.split_horizontally(w.saturating_sub(LEGEND_PX));
+        let (plot, legend) = body.split_horizontally(w.saturating_sub(legend_px(&self.series)));
         let pts: Vec<(f64, f64)> = self
             .series
             .iter()

@@ -456,6 +456,29 @@ fn metric_label(m: Metric) -> &'static str {
     }
 }
 
+/// A chart's axis for a parameter: its label and the factor from SI to the unit a reader
+/// of the field expects (mm for distances in the jet, mm/s for traverse, MPa for pump
+/// pressure); the table keeps SI.
+fn param_chart_unit(k: ParamKind) -> (&'static str, f64) {
+    match k {
+        ParamKind::VerticalDistance => ("particle vertical distance d (mm)", 1e3),
+        ParamKind::RadialPosition => ("radial position R_p (mm)", 1e3),
+        ParamKind::TraverseSpeed => ("traverse speed v_f (mm/s)", 1e3),
+        ParamKind::PumpPressure => ("pump pressure (MPa)", 1e-6),
+        k => (param_label(k), 1.0),
+    }
+}
+
+/// The same for a measured figure: lengths of the crater in um.
+fn metric_chart_unit(m: Metric) -> (&'static str, f64) {
+    match m {
+        Metric::ImpactShift => ("impact shift (um)", 1e6),
+        Metric::CraterDepth => ("crater depth (um)", 1e6),
+        Metric::CraterWidth => ("crater width (um)", 1e6),
+        m => (metric_label(m), 1.0),
+    }
+}
+
 /// The parameter's symbol in a legend ("R_p 0.21 mm"); none where the value says it.
 fn param_symbol(k: ParamKind) -> &'static str {
     match k {
@@ -524,16 +547,25 @@ pub fn chart_of(chart: &Chart, all: &[(&Case, CaseResult)]) -> LineChart {
                 format!("{}: {name}", case.group)
             };
         }
-        let y = metric(&r.results, chart.y);
+        let (x, y) = (
+            x * param_chart_unit(chart.x).1,
+            metric(&r.results, chart.y) * metric_chart_unit(chart.y).1,
+        );
         match series.iter_mut().find(|(n, _)| *n == name) {
             Some((_, p)) => p.push((x, y)),
             None => series.push((name, vec![(x, y)])),
         }
     }
+    let (x_label, y_label) = (param_chart_unit(chart.x).0, metric_chart_unit(chart.y).0);
     LineChart {
-        title: format!("{} vs {}", metric_label(chart.y), param_label(chart.x)),
-        x_label: param_label(chart.x).into(),
-        y_label: metric_label(chart.y).into(),
+        // The title names the quantities; the axes carry their units.
+        title: format!(
+            "{} vs {}",
+            y_label.split(" (").next().unwrap_or(y_label),
+            x_label.split(" (").next().unwrap_or(x_label)
+        ),
+        x_label: x_label.into(),
+        y_label: y_label.into(),
         log_x: chart.log_x,
         series,
         caption: caption(chart, all),
