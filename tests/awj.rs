@@ -326,6 +326,22 @@ fn a_case_in_two_groups_runs_once() {
     // The twin's file lost (say, deleted by hand) comes back without a run.
     std::fs::remove_file(result_path(&opts.dir, &file.cases[2].id)).unwrap();
     assert_eq!(run_study(&file, &opts).unwrap(), (0, 3));
+    // And so it does for `--case` (a cluster task, a driver of single cases).
+    std::fs::remove_file(result_path(&opts.dir, &file.cases[2].id)).unwrap();
+    let (code, out, err) = kerf(&[
+        "study",
+        study.to_str().unwrap(),
+        "--out",
+        opts.dir.to_str().unwrap(),
+        "--case",
+        "3",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("results copied"), "{out}");
+    assert_eq!(
+        finished(&opts, &file.cases[2]).unwrap().results,
+        ran.results
+    );
 }
 
 #[test]

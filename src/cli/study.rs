@@ -131,6 +131,18 @@ pub fn study(args: &StudyArgs) -> Result<i32, KerfError> {
     }
     if let Some(k) = &args.case {
         let case = study.case(k)?;
+        // A twin already run: its results are this case's (deterministic, same settings).
+        if crate::study::runner::finished(&opts, case).is_none()
+            && let Some(twin) = crate::study::runner::copy_from_twin(&study, &opts, case)?
+        {
+            println!(
+                "{} ({}): the same settings as {twin}, finished: results copied to {}",
+                case.id,
+                case.group,
+                crate::study::runner::result_path(&opts.dir, &case.id).display()
+            );
+            return Ok(0);
+        }
         let t = std::time::Instant::now();
         let r = crate::study::runner::run_case(&study, case, &opts)?;
         println!(

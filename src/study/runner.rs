@@ -194,24 +194,32 @@ pub fn left_to_twin(study: &StudyFile, opts: &StudyOptions, case: &Case) -> bool
 pub fn copy_twin_results(study: &StudyFile, opts: &StudyOptions) -> Result<usize, KerfError> {
     let mut copied = 0;
     for case in &study.cases {
-        if finished(opts, case).is_some() {
-            continue;
+        if finished(opts, case).is_none() && copy_from_twin(study, opts, case)?.is_some() {
+            copied += 1;
         }
-        let Some((twin, r)) = twins(study, case).find_map(|t| finished(opts, t).map(|r| (t, r)))
-        else {
-            continue;
-        };
-        let copy = CaseResult {
-            id: case.id.clone(),
-            group: case.group.clone(),
-            case: case_key(case),
-            same_as: Some(r.same_as.clone().unwrap_or_else(|| twin.id.clone())),
-            results: r.results,
-        };
-        write_result(&opts.dir, &copy)?;
-        copied += 1;
     }
     Ok(copied)
+}
+
+/// Gives `case` a copy of a finished twin's results, if it has one; the twin's id.
+pub fn copy_from_twin(
+    study: &StudyFile,
+    opts: &StudyOptions,
+    case: &Case,
+) -> Result<Option<String>, KerfError> {
+    let Some((twin, r)) = twins(study, case).find_map(|t| finished(opts, t).map(|r| (t, r))) else {
+        return Ok(None);
+    };
+    let source = r.same_as.clone().unwrap_or_else(|| twin.id.clone());
+    let copy = CaseResult {
+        id: case.id.clone(),
+        group: case.group.clone(),
+        case: case_key(case),
+        same_as: Some(source.clone()),
+        results: r.results,
+    };
+    write_result(&opts.dir, &copy)?;
+    Ok(Some(source))
 }
 
 /// Writes a case's results file (by rename, so a reader never sees half of it).
