@@ -24,6 +24,9 @@ use crate::error::KerfError;
 use crate::record::foxglove::Columns;
 use crate::record::messages::MeshRecord;
 use crate::record::reader::RunFile;
+use crate::record::systems::{
+    DISPLACEMENT_COLUMN, ERODED_COLUMN, POSITION_COLUMNS, STRESS_COLUMNS, VELOCITY_COLUMNS,
+};
 
 /// The recorded column names that take units in ParaView, and those names. Columns not
 /// listed keep their names: the dimensionless ones (strains, damage) and a user system's.
@@ -38,28 +41,20 @@ const WITH_UNITS: &[(&str, &str)] = &[
     ("smoothing_length", "smoothing_length_m"),
 ];
 
-/// Columns written inside a vector or tensor array (or as the geometry), and those the
-/// vectors make redundant (a displacement magnitude) or the cells show (deleted elements
-/// are left out).
-const NOT_SCALARS: [&str; 14] = [
-    "x",
-    "y",
-    "z",
-    "vx",
-    "vy",
-    "vz",
-    "sxx",
-    "syy",
-    "szz",
-    "sxy",
-    "syz",
-    "szx",
-    "displacement",
-    "eroded",
-];
+/// Whether a column is written inside a vector or tensor array (or as the geometry), or
+/// is one the vectors make redundant (a displacement magnitude) or the cells show (deleted
+/// elements are left out).
+fn not_a_scalar(column: &str) -> bool {
+    POSITION_COLUMNS
+        .iter()
+        .chain(&VELOCITY_COLUMNS)
+        .chain(&STRESS_COLUMNS)
+        .chain(&[DISPLACEMENT_COLUMN, ERODED_COLUMN])
+        .any(|c| *c == column)
+}
 
 fn paraview_name(column: &str) -> Option<&str> {
-    if NOT_SCALARS.contains(&column) {
+    if not_a_scalar(column) {
         return None;
     }
     Some(
@@ -309,14 +304,15 @@ impl Vtu {
 /// them, at its initial ones; with its element fields if recorded.
 pub fn solid_vtu(mesh: &MeshRecord, nodes: Option<&Columns>, fields: Option<&Columns>) -> Vec<u8> {
     let x0 = &mesh.initial_positions_m;
-    let eroded = fields.and_then(|f| f.get("eroded"));
+    let eroded = fields.and_then(|f| f.get(ERODED_COLUMN));
     let live: Vec<usize> = (0..mesh.elements.len())
         .filter(|&e| eroded.is_none_or(|d| d.get(e).is_none_or(|v| *v == 0.0)))
         .collect();
     let mut vtu = Vtu::new(x0.len(), live.len());
     let rows: Vec<usize> = (0..x0.len()).collect();
     let current = nodes.and_then(|n| {
-        let (x, y, z) = (n.get("x")?, n.get("y")?, n.get("z")?);
+        let [x, y, z] = POSITION_COLUMNS.map(|c| n.get(c));
+        let (x, y, z) = (x?, y?, z?);
         (x.len() == x0.len()).then(|| (0..x.len()).map(|i| [x[i], y[i], z[i]]).collect())
     });
     let at: &Vec<[f64; 3]> = current.as_ref().unwrap_or(x0);
@@ -327,7 +323,7 @@ pub fn solid_vtu(mesh: &MeshRecord, nodes: Option<&Columns>, fields: Option<&Col
     vtu.cells(&conn, 8, 12);
     vtu.open("PointData");
     if let Some(n) = nodes.filter(|_| current.is_some()) {
-        vtu.vector("velocity_m_s", n, ["vx", "vy", "vz"], &rows);
+        vtu.vector("velocity_m_s", n, VELOCITY_COLUMNS, &rows);
         let displacement = at
             .iter()
             .zip(x0)
@@ -338,15 +334,9 @@ pub fn solid_vtu(mesh: &MeshRecord, nodes: Option<&Columns>, fields: Option<&Col
     vtu.close("PointData");
     vtu.open("CellData");
     if let Some(f) = fields {
-        let col = |name: &str| f.get(name);
-        if let (Some(xx), Some(yy), Some(zz), Some(xy), Some(yz), Some(zx)) = (
-            col("sxx"),
-            col("syy"),
-            col("szz"),
-            col("sxy"),
-            col("syz"),
-            col("szx"),
-        ) {
+        if let [Some(xx), Some(yy), Some(zz), Some(xy), Some(yz), Some(zx)] =
+            STRESS_COLUMNS.map(|c| f.get(c))
+        {
             // Row by row, as ParaView reads a 9-component tensor.
             let tensor = live.iter().flat_map(|&e| {
                 [
@@ -367,12 +357,12 @@ pub fn particle_vtu(c: &Columns) -> Vec<u8> {
     let rows: Vec<usize> = (0..n).collect();
     let mut vtu = Vtu::new(n, n);
     vtu.open("Points");
-    vtu.vector("Points", c, ["x", "y", "z"], &rows);
+    vtu.vector("Points", c, POSITION_COLUMNS, &rows);
     vtu.close("Points");
     let conn: Vec<u32> = (0..n as u32).collect();
     vtu.cells(&conn, 1, 1);
     vtu.open("PointData");
-    vtu.vector("velocity_m_s", c, ["vx", "vy", "vz"], &rows);
+    vtu.vector("velocity_m_s", c, VELOCITY_COLUMNS, &rows);
     vtu.scalars(c, &rows);
     vtu.close("PointData");
     vtu.finish()

@@ -76,6 +76,21 @@ pub fn event_record(e: &SimEvent) -> EventRecord {
     }
 }
 
+/// The columns of the point clouds that hold vectors and tensors, named once: the recorder
+/// writes them, `kerf play --vtk` gathers them back into ParaView vectors and tensors.
+pub const POSITION_COLUMNS: [&str; 3] = ["x", "y", "z"];
+pub const VELOCITY_COLUMNS: [&str; 3] = ["vx", "vy", "vz"];
+/// The Cauchy stress's six components (Pa), in the order of `SymTensor`.
+pub const STRESS_COLUMNS: [&str; 6] = ["sxx", "syy", "szz", "sxy", "syz", "szx"];
+/// A node's displacement magnitude (m) and an element's deletion flag (0/1).
+pub const DISPLACEMENT_COLUMN: &str = "displacement";
+pub const ERODED_COLUMN: &str = "eroded";
+
+/// `parts` one after another, as the column names of a point cloud.
+fn columns<'a>(parts: &[&[&'a str]]) -> Vec<&'a str> {
+    parts.iter().flat_map(|p| p.iter().copied()).collect()
+}
+
 /// Builds the `/stats` record of the step from the resources.
 #[allow(clippy::too_many_arguments)]
 pub fn stats_record(
@@ -421,7 +436,11 @@ pub fn record_snapshots(
             let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
             let pc = PointCloud::new(
                 t_ns,
-                &["x", "y", "z", "vx", "vy", "vz", "speed", "displacement"],
+                &columns(&[
+                    &POSITION_COLUMNS,
+                    &VELOCITY_COLUMNS,
+                    &["speed", DISPLACEMENT_COLUMN],
+                ]),
                 &refs,
             );
             recorder.write_json(
@@ -468,27 +487,21 @@ pub fn record_snapshots(
             let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
             let pc = PointCloud::new(
                 t_ns,
-                &[
-                    "x",
-                    "y",
-                    "z",
-                    "von_mises",
-                    "pressure",
-                    "sxx",
-                    "syy",
-                    "szz",
-                    "sxy",
-                    "syz",
-                    "szx",
-                    "equivalent_strain",
-                    "volumetric_strain",
-                    "internal_energy",
-                    "hourglass_energy",
-                    "plastic_strain",
-                    "plastic_strain_rate",
-                    "damage",
-                    "eroded",
-                ],
+                &columns(&[
+                    &POSITION_COLUMNS,
+                    &["von_mises", "pressure"],
+                    &STRESS_COLUMNS,
+                    &[
+                        "equivalent_strain",
+                        "volumetric_strain",
+                        "internal_energy",
+                        "hourglass_energy",
+                        "plastic_strain",
+                        "plastic_strain_rate",
+                        "damage",
+                        ERODED_COLUMN,
+                    ],
+                ]),
                 &refs,
             );
             recorder.write_json(
@@ -607,18 +620,11 @@ fn record_particles(
         let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
         let pc = PointCloud::new(
             t_ns,
-            &[
-                "x",
-                "y",
-                "z",
-                "vx",
-                "vy",
-                "vz",
-                "speed",
-                "pressure",
-                "density",
-                "smoothing_length",
-            ],
+            &columns(&[
+                &POSITION_COLUMNS,
+                &VELOCITY_COLUMNS,
+                &["speed", "pressure", "density", "smoothing_length"],
+            ]),
             &refs,
         );
         recorder.write_json(
