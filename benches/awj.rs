@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use kerf::scene::SceneFile;
-use kerf::systems::resources::StageTimings;
+use kerf::systems::counters::StageTimings;
 use kerf::{OutputTarget, SimOptions, Simulation};
 
 /// The default case at `element_size_m`, warmed up by a few steps.

@@ -14,7 +14,7 @@ use kerf_systems::contact::{BodyContact, Walls};
 use kerf_systems::diagnostics::EnergyReport;
 use kerf_systems::resources::*;
 use kerf_systems::solid::SolidWorkspace;
-use kerf_systems::sph::SphWorkspace;
+use kerf_systems::stages::StageTimer;
 use kerf_systems::{SimSet, Step};
 
 use crate::error::KerfError;
@@ -176,53 +176,8 @@ impl Simulation {
             ..Default::default()
         });
         kerf_systems::configure_stages(&mut schedule);
-        // Only the stages this scene's bodies need.
-        if world.resource::<SolidWorkspace>().element_count() > 0 {
-            kerf_systems::stress_update::add_to_schedule(&mut schedule);
-        }
-        if world.contains_resource::<kerf_systems::loads::NodalLoads>() {
-            kerf_systems::loads::add_to_schedule(&mut schedule);
-        }
-        if world.contains_resource::<Walls>() {
-            kerf_systems::contact::wall::add_to_schedule(&mut schedule);
-        }
-        if world.contains_resource::<kerf_systems::contact::BodyContact>() {
-            kerf_systems::contact::bodies::add_to_schedule(&mut schedule);
-        }
-        if world.resource::<SolidWorkspace>().bodies.iter().any(|b| {
-            let e = b.erosion;
-            (e.damage
-                && world
-                    .resource::<kerf_systems::materials::MaterialTable>()
-                    .get(b.material)
-                    .has_damage())
-                || e.inverted
-                || e.min_time_step_s.is_some()
-                || e.min_jacobian_ratio.is_some()
-        }) {
-            kerf_systems::erosion::add_to_schedule(&mut schedule);
-        }
-        if world.resource::<SolidWorkspace>().node_count() > 0 {
-            kerf_systems::integrate::add_to_schedule(&mut schedule);
-            if world.contains_resource::<Gravity>() {
-                kerf_systems::loads::add_gravity_to_schedule(&mut schedule);
-            }
-        }
-        if world
-            .get_resource::<SphWorkspace>()
-            .is_some_and(|s| s.particle_count() > 0)
-        {
-            kerf_systems::sph::add_to_schedule(&mut schedule);
-            if world.resource::<SphWorkspace>().has_open_boundaries() {
-                kerf_systems::sph::add_open_boundaries_to_schedule(&mut schedule);
-            }
-            if world.contains_resource::<kerf_systems::contact::BodyContact>()
-                && world.resource::<SolidWorkspace>().element_count() > 0
-            {
-                kerf_systems::contact::bodies::add_fluid_surface_to_schedule(&mut schedule);
-            }
-        }
-        kerf_systems::diagnostics::add_to_schedule(&mut schedule);
+        // Only the methods this scene's bodies need.
+        kerf_systems::add_needed_methods(&world, &mut schedule);
         crate::record::systems::add_to_schedule(&mut schedule);
         if let Some(spec) = &scene.scene.impact {
             let tracker = impact_tracker(&mut world, &scene.scene, &reports, spec);
@@ -294,12 +249,8 @@ impl Simulation {
         &mut self,
         systems: impl IntoScheduleConfigs<ScheduleSystem, M>,
     ) -> &mut Self {
-        self.schedule.add_systems(
-            systems
-                .in_set(SimSet::Record)
-                .after(kerf_systems::diagnostics::energy_and_hourglass_checks)
-                .before(crate::record::systems::Recording),
-        );
+        self.schedule
+            .add_systems(systems.in_set(kerf_systems::StagePart::Probes));
         self.built = false;
         self
     }
@@ -331,8 +282,11 @@ impl Simulation {
     /// The stable time step of the current mesh (before the safety factor), with the
     /// element and body that set it.
     pub fn initial_stable_time_step(&mut self) -> Option<(f64, Entity, String)> {
-        let n = self.world.resource::<SolidWorkspace>().node_count();
-        let mut x = vec![glam::DVec3::ZERO; n];
+        let ws = self.world.resource::<SolidWorkspace>();
+        let (mut x, mut initial_volume_m3) = (
+            vec![glam::DVec3::ZERO; ws.node_count()],
+            vec![0.0; ws.element_count()],
+        );
         for (slot, p) in self
             .world
             .query::<(&NodeSlot, &Position)>()
@@ -340,52 +294,25 @@ impl Simulation {
         {
             x[slot.0 as usize] = p.0;
         }
-        let mut elements = self.world.query::<(&ElementSlot, &ElementState)>();
+        for (slot, state) in self
+            .world
+            .query::<(&ElementSlot, &ElementState)>()
+            .iter(&self.world)
+        {
+            initial_volume_m3[slot.0 as usize] = state.initial_volume_m3;
+        }
         let ws = self.world.resource::<SolidWorkspace>();
         let materials = self
             .world
             .resource::<kerf_systems::materials::MaterialTable>();
-        let mut best: Option<(f64, usize)> = None;
-        for (slot, state) in elements.iter(&self.world) {
-            let e = slot.0 as usize;
-            let body = &ws.bodies[ws.element_body[e] as usize];
-            if body.rigid.is_some() {
-                // A rigid body's elements are never updated: no limit.
-                continue;
-            }
-            let xe = ws.connectivity[e].map(|n| x[n as usize]);
-            let g = kerf_systems::solid::hex8::geometry(&xe);
-            let input = kerf_systems::materials::MaterialInput {
-                rate_of_deformation: Default::default(),
-                dt: 0.0,
-                relative_volume: g.volume / state.initial_volume_m3,
-                relative_volume_old: g.volume / state.initial_volume_m3,
-                density: body.density * state.initial_volume_m3 / g.volume,
-                bulk_viscosity_pa: 0.0,
-            };
-            let moduli = materials
-                .get(body.material)
-                .moduli(&Default::default(), &input);
-            let l = kerf_systems::solid::hex8::characteristic_length(&xe, g.volume);
-            let dt = kerf_systems::solid::hex8::stable_time_step(
-                &g,
-                l,
-                &moduli,
-                input.density * body.mass_scaling,
-                &body.params.bulk_viscosity,
-                0.0,
-            );
-            if best.is_none_or(|(d, b)| dt < d || (dt == d && e < b)) {
-                best = Some((dt, e));
-            }
-        }
-        best.map(|(dt, e)| {
-            (
-                dt,
-                ws.element_entity[e],
-                ws.bodies[ws.element_body[e] as usize].name.clone(),
-            )
-        })
+        ws.stable_time_step(materials, &x, &initial_volume_m3)
+            .map(|(dt, e)| {
+                (
+                    dt,
+                    ws.element_entity[e],
+                    ws.bodies[ws.element_body[e] as usize].name.clone(),
+                )
+            })
     }
 
     /// Peak resident memory (bytes) of this run: the counts as spawned, priced by
@@ -472,6 +399,14 @@ impl Simulation {
             .map(|(k, s)| (k, s.name().to_string()))
             .collect();
         let mut placed = std::collections::HashSet::new();
+        // The stage timers are the schedule's own, like its run conditions: not listed.
+        for set in SimSet::ALL {
+            for timer in [StageTimer::Start(set), StageTimer::End(set)] {
+                if let Ok(members) = graph.systems_in_set(timer.intern()) {
+                    placed.extend(members.iter().copied());
+                }
+            }
+        }
         for set in SimSet::ALL {
             let members = graph.systems_in_set(set.intern()).ok();
             let list: Vec<String> = systems

@@ -5,6 +5,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec3;
 
 use crate::components::*;
+use crate::counters::StageTimings;
 use crate::resources::*;
 use crate::solid::SolidWorkspace;
 
@@ -33,10 +34,7 @@ pub fn begin_step(
 }
 
 /// Advances the clock by the step's dt, after every integrator (unless the step failed).
-pub fn advance_clock(mut clock: ResMut<SimClock>, failure: Res<Failure>) {
-    if failure.is_set() {
-        return;
-    }
+pub fn advance_clock(mut clock: ResMut<SimClock>) {
     let dt = clock.dt_s;
     clock.time_s += dt;
     clock.step += 1;

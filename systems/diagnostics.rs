@@ -5,11 +5,10 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::SimSet;
 use crate::components::*;
 use crate::contact::Walls;
-use crate::integrate::EnergyLedger;
 use crate::resources::*;
+use crate::solid::integrate::EnergyLedger;
 
 /// Limits of the checks.
 #[derive(Resource, Clone, Copy, Debug)]
@@ -82,11 +81,6 @@ pub struct EnergyReport {
     pub peak_body_energy_j: Vec<f64>,
 }
 
-/// Adds the diagnostics to the Record stage (before any recording system).
-pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(energy_and_hourglass_checks.in_set(SimSet::Record));
-}
-
 /// Energy balance and hourglass checks.
 #[allow(clippy::too_many_arguments)]
 pub fn energy_and_hourglass_checks(
@@ -104,9 +98,6 @@ pub fn energy_and_hourglass_checks(
         Option<&ParticleSlot>,
     )>,
 ) {
-    if failure.is_set() {
-        return;
-    }
     // "node 12", "element 5", "particle 7": the index within its body, as a user counts.
     let label = |entity: Option<Entity>, body: &Body| -> String {
         match entity.and_then(|e| slots.get(e).ok()) {

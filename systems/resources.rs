@@ -1,10 +1,8 @@
-//! World-wide resources the stages share: the clock, time-step limits, events, failures
-//! and per-stage timings.
+//! World-wide resources the stages share: the clock, time-step limits, events and failures
+//! (the per-stage timings and counts are in [`crate::counters`]).
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-
-use crate::SimSet;
 
 /// Simulation time. During step n, `time_s` is t(n) and `dt_s` is the interval to t(n+1)
 /// once the time step has been chosen (after ErosionDeletion); `dt_prev_s` is the interval
@@ -194,44 +192,6 @@ impl Failure {
 
     pub fn is_set(&self) -> bool {
         self.0.is_some()
-    }
-}
-
-/// Wall-clock seconds spent in kerf's own systems per stage during the last step
-/// (indexed by [`SimSet::index`]) and the work they did, for the per-stage counters in
-/// `/stats` (the SPH stages count theirs in [`crate::sph::SphCounters`]).
-#[derive(Resource, Clone, Copy, Debug, Default)]
-pub struct StageTimings {
-    pub seconds: [f64; SimSet::COUNT],
-    pub counts: StageCounts,
-    /// When the step began (set before the first stage): the whole step's wall time,
-    /// schedule and user systems included, is measured from here.
-    pub step_started: Option<std::time::Instant>,
-}
-
-/// What kerf's FE stages did in one step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct StageCounts {
-    /// StressUpdate: hex8 elements updated.
-    pub elements_updated: u64,
-    /// Integrate: FE nodes and SPH particles advanced.
-    pub points_integrated: u64,
-    /// Contact: points searched for contact (FE surface nodes and particles), and those
-    /// found in contact.
-    pub contact_points: u64,
-    pub contacts: u64,
-}
-
-impl StageTimings {
-    pub fn add(&mut self, set: SimSet, since: std::time::Instant) {
-        self.seconds[set.index()] += since.elapsed().as_secs_f64();
-    }
-
-    /// Starts a step: clears the timings and counts.
-    pub fn clear(&mut self) {
-        self.seconds = [0.0; SimSet::COUNT];
-        self.counts = StageCounts::default();
-        self.step_started = Some(std::time::Instant::now());
     }
 }
 

@@ -13,7 +13,7 @@ fn check_describes_the_run() {
         "time step: stable",
         "steps",
         "memory: about",
-        "StressUpdate: kerf_systems::stress_update::hex8_stress_update",
+        "StressUpdate: kerf_systems::solid::stress_update::hex8_stress_update",
         "NeighbourGrid: (not scheduled",
     ] {
         assert!(out.contains(needle), "missing '{needle}' in:\n{out}");

@@ -5,8 +5,8 @@
 use bevy_ecs::prelude::*;
 use kerf::systems::SimSet;
 use kerf::systems::components::*;
-use kerf::systems::resources::SimClock;
-use kerf::systems::stress_update::hex8_stress_update;
+use kerf::systems::resources::{Failure, FailureKind, NumericalFailure, SimClock};
+use kerf::systems::solid::stress_update::hex8_stress_update;
 use kerf::{OutputTarget, SimOptions, Simulation};
 
 use crate::common::*;
@@ -151,4 +151,87 @@ fn an_unordered_conflict_with_kerf_systems_is_reported() {
     let mut s = sim("validation/s1_bar_impact.ron", &[]);
     s.add_systems(SimSet::StressUpdate, racy_force.after(hex8_stress_update));
     assert!(s.schedule_report().unwrap().ambiguities.is_empty());
+}
+
+/// Sleeps in the stage it is added to: the stage's time must include it.
+fn slow_user_system() {
+    std::thread::sleep(std::time::Duration::from_millis(20));
+}
+
+#[test]
+fn a_user_system_is_timed_with_its_stage() {
+    use kerf::systems::counters::StageTimings;
+    let mut s = sim("validation/s1_bar_impact.ron", &[]);
+    s.add_systems(SimSet::Contact, slow_user_system);
+    s.step().unwrap();
+    let t = s.world().resource::<StageTimings>();
+    // The sleep is a lower bound; the other stages did not take it.
+    assert!(
+        t.seconds[SimSet::Contact.index()] >= 0.020,
+        "{:?}",
+        t.seconds
+    );
+    assert!(
+        t.seconds[SimSet::Integrate.index()] < 0.020,
+        "{:?}",
+        t.seconds
+    );
+}
+
+/// Raises a failure in the stage it is added to, as a failing kerf system would.
+fn failing_user_system(clock: Res<SimClock>, mut failure: ResMut<Failure>) {
+    failure.raise(NumericalFailure {
+        kind: FailureKind::NonFinite,
+        step: clock.step,
+        time_s: clock.time_s,
+        entity: None,
+        body: None,
+        message: "raised by a test".into(),
+    });
+}
+
+#[test]
+fn after_a_failure_the_later_stages_are_skipped_and_the_step_is_recorded() {
+    let mut s = sim("validation/s1_bar_impact.ron", &[]);
+    s.world_mut().init_resource::<StageLog>();
+    for set in SimSet::ALL {
+        s.add_systems(set, logger(set.name()));
+    }
+    s.step().unwrap();
+    s.world_mut().resource_mut::<StageLog>().0.clear();
+    s.add_systems(
+        SimSet::StressUpdate,
+        failing_user_system.after(hex8_stress_update),
+    );
+    let step_before = s.clock().step;
+    let err = s.step().unwrap_err();
+    assert!(err.to_string().contains("raised by a test"), "{err}");
+    // The failing stage's own systems ran (the logger is not ordered against the failing
+    // system), no later stage but Record did, and the clock did not advance.
+    let log = &s.world().resource::<StageLog>().0;
+    for skipped in ["ErosionDeletion", "Contact", "Integrate"] {
+        assert!(!log.contains(&skipped), "{log:?}");
+    }
+    assert_eq!(log.last(), Some(&"Record"), "{log:?}");
+    assert_eq!(s.clock().step, step_before);
+}
+
+#[test]
+fn kerf_schedules_are_unambiguous_with_every_method() {
+    // Solids, walls and SPH with FE faces and body contact (C2); inlets and outlets (F7);
+    // prescribed loads (the patch test); gravity on water (F2).
+    for scene in [
+        "validation/c2_jet_on_fe_plate.ron",
+        "validation/f7_steady_jet.ron",
+        "validation/hourglass_patch_load.ron",
+        "validation/f2_dam_break.ron",
+    ] {
+        let mut s = sim(scene, &[]);
+        let report = s.schedule_report().unwrap();
+        assert!(
+            report.ambiguities.is_empty(),
+            "{scene}: {:?}",
+            report.ambiguities
+        );
+    }
 }

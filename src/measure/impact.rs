@@ -20,12 +20,11 @@ use std::collections::VecDeque;
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-use kerf_systems::SimSet;
 use kerf_systems::components::{Body, BodySummary, InitialPosition, NodeSlot, Position};
 use kerf_systems::contact::BodyContact;
-use kerf_systems::erosion::ExteriorFaces;
 use kerf_systems::resources::{EventLog, SimClock, SimEvent};
 use kerf_systems::solid::SolidWorkspace;
+use kerf_systems::solid::erosion::ExteriorFaces;
 
 use super::crater;
 use crate::record::messages::{ImpactResult, ReboundRule};
@@ -145,12 +144,7 @@ impl ImpactTracker {
 
 /// Follows the projectile after the step's diagnostics (which sum its momentum).
 pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(
-        track_impact
-            .in_set(SimSet::Record)
-            .after(kerf_systems::diagnostics::energy_and_hourglass_checks)
-            .before(crate::record::systems::Recording),
-    );
+    schedule.add_systems(track_impact.in_set(kerf_systems::StagePart::Probes));
 }
 
 pub fn track_impact(

@@ -67,7 +67,9 @@ pub struct StatsRecord {
     /// Contact per pair of bodies that has touched (absent without body contact).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub contacts: Vec<ContactStats>,
-    /// Seconds spent in kerf's systems per stage this step, in stage order.
+    /// Seconds spent in each stage this step, in stage order: everything in the stage's
+    /// set, user systems included (Record's own time is not known yet when the step is
+    /// written: 0).
     pub stage_time_s: Vec<f64>,
     /// The whole step's wall time up to recording: kerf's stages, the schedule's own work
     /// and any user systems (absent in recordings before these counters).
@@ -76,7 +78,7 @@ pub struct StatsRecord {
     /// What the FE stages did this step (elements updated, points integrated, contact
     /// points searched and in contact); the SPH counts are in `fluids`.
     #[serde(default)]
-    pub counts: kerf_systems::resources::StageCounts,
+    pub counts: kerf_systems::counters::StageCounts,
     /// Wall-clock seconds since the run started.
     #[serde(deserialize_with = "lenient::number")]
     pub wall_time_s: f64,

@@ -5,21 +5,23 @@ use std::time::Instant;
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
-use kerf_systems::SimSet;
+use kerf_systems::StagePart;
 use kerf_systems::components::*;
 use kerf_systems::contact::Walls;
-use kerf_systems::diagnostics::{self, EnergyReport};
+use kerf_systems::counters::SphCounters;
+use kerf_systems::counters::StageTimings;
+use kerf_systems::diagnostics::EnergyReport;
 use kerf_systems::math::SymTensor;
 use kerf_systems::resources::*;
 use kerf_systems::solid::SolidWorkspace;
-use kerf_systems::sph::{SphCounters, SphWorkspace};
+use kerf_systems::sph::SphWorkspace;
 
 use super::Recorder;
 use super::foxglove::{PointCloud, surface_update};
 use super::messages::*;
 use super::schemas;
 use crate::scene::schema::{Channel, SurfaceField};
-use kerf_systems::erosion::ExteriorFaces;
+use kerf_systems::solid::erosion::ExteriorFaces;
 
 /// Run-wide bookkeeping for the closing summary.
 #[derive(Resource, Debug)]
@@ -44,22 +46,13 @@ impl Default for RunTracker {
     }
 }
 
-/// kerf's recording systems (inside the Record stage, after the diagnostics). User systems
-/// that log through [`Recorder`] are ordered before it (see `Simulation::add_probe`).
-#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Recording;
-
-/// Adds the recording systems to the Record stage, after the diagnostics.
+/// Adds the recording systems to the Record stage, last (after the diagnostics and the
+/// probes, which log through [`Recorder`]; see `Simulation::add_probe`).
 pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.configure_sets(
-        Recording
-            .in_set(SimSet::Record)
-            .after(diagnostics::energy_and_hourglass_checks),
-    );
     schedule.add_systems(
         (record_stats_and_events, record_snapshots, flush_recording)
             .chain()
-            .in_set(Recording),
+            .in_set(StagePart::Recording),
     );
 }
 
@@ -342,21 +335,17 @@ pub fn record_stats_and_events(
     }
 }
 
-/// Node, element and surface snapshots (and the meshes, once).
+/// Node, element and surface snapshots (and the meshes, once), every `snapshot_every`
+/// steps: the components are gathered by slot once ([`Snapshot`]), then one writer per
+/// channel writes each body's message.
 #[allow(clippy::too_many_arguments)]
 pub fn record_snapshots(
     clock: Res<SimClock>,
     mut recorder: ResMut<Recorder>,
     surfaces: Res<ExteriorFaces>,
     ws: Res<SolidWorkspace>,
-    nodes: Query<(&NodeSlot, &Position, &Velocity, &InitialPosition)>,
-    elements: Query<(
-        &ElementSlot,
-        &Stress,
-        &Strain,
-        &ElementState,
-        &MaterialState,
-    )>,
+    nodes: SnapshotNodes,
+    elements: SnapshotElements,
     sph: Option<Res<SphWorkspace>>,
     contact: Option<Res<kerf_systems::contact::BodyContact>>,
     particles: Query<ParticleFields, With<SphParticle>>,
@@ -384,234 +373,337 @@ pub fn record_snapshots(
     {
         record_particles(&clock, &mut recorder, sph, &particles);
     }
-    let n = ws.node_count();
-    let mut x = vec![DVec3::ZERO; n];
-    let mut v = vec![DVec3::ZERO; n];
-    let mut x0 = vec![DVec3::ZERO; n];
-    for (slot, p, vel, init) in nodes.iter() {
-        let s = slot.0 as usize;
-        x[s] = p.0;
-        v[s] = vel.0;
-        x0[s] = init.0;
-    }
+    let snapshot = Snapshot::gather(
+        &recorder,
+        &clock,
+        &ws,
+        &surfaces,
+        &nodes,
+        &elements,
+        sph.as_deref(),
+        contact.as_deref(),
+    );
     if first {
         recorder.mesh_written = true;
         if recorder.wants(Channel::Mesh) {
-            for (b, body) in ws.bodies.iter().enumerate() {
-                let base = body.nodes.start;
-                let nodes_range = body.nodes.start as usize..body.nodes.end as usize;
-                let record = MeshRecord {
-                    body: body.name.clone(),
-                    initial_positions_m: x0[nodes_range].iter().map(|p| p.to_array()).collect(),
-                    elements: ws.connectivity
-                        [body.elements.start as usize..body.elements.end as usize]
-                        .iter()
-                        .map(|c| c.map(|n| n - base))
-                        .collect(),
-                    surface: surfaces.bodies[b]
-                        .iter()
-                        .map(|f| f.map(|n| n - base))
-                        .collect(),
-                };
-                recorder.write_json(
-                    &format!("/mesh/{}", body.name),
-                    schemas::MESH_NAME,
-                    schemas::mesh,
-                    clock.time_s,
-                    &record,
-                );
+            for b in 0..ws.bodies.len() {
+                snapshot.write_mesh(&mut recorder, b);
             }
         }
     }
-    let t_ns = recorder.log_time_ns(clock.time_s);
-    // Element fields only when a channel shows them.
-    let ne = if recorder.wants(Channel::Elements) || recorder.wants(Channel::Surface) {
-        ws.element_count()
-    } else {
-        0
-    };
-    let mut stress = vec![SymTensor::ZERO; ne];
-    let mut strain = vec![SymTensor::ZERO; ne];
-    let mut state = vec![ElementState::default(); ne];
-    let mut material = vec![MaterialState::default(); ne];
-    if ne > 0 {
-        for (slot, s, e, st, m) in elements.iter() {
-            let i = slot.0 as usize;
-            stress[i] = s.0;
-            strain[i] = e.0;
-            state[i] = *st;
-            material[i] = *m;
-        }
-    }
-    // The water's pressure on the nodes, in scenes with water and solids (zero off the
-    // wetted surface), when a channel shows it.
-    let shows_water = recorder.wants(Channel::Nodes)
-        || (recorder.wants(Channel::Surface)
-            && recorder.config.surface_field == SurfaceField::WaterPressure);
-    let water_pressure: Option<Vec<f64>> = sph.as_deref().filter(|_| shows_water).map(|s| {
-        let force = contact.as_deref().map_or(&[][..], |c| &c.water_force_n[..]);
-        kerf_systems::sph::fe_mirror::node_pressure(&s.fe_faces, force, n)
-    });
-    for (b, body) in ws.bodies.iter().enumerate() {
-        let nr = body.nodes.start as usize..body.nodes.end as usize;
-        let er = body.elements.start as usize..body.elements.end as usize;
+    for b in 0..ws.bodies.len() {
         if recorder.wants(Channel::Nodes) {
-            let col = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { nr.clone().map(f).collect() };
-            let mut cols = vec![
-                col(&|i| x[i].x),
-                col(&|i| x[i].y),
-                col(&|i| x[i].z),
-                col(&|i| v[i].x),
-                col(&|i| v[i].y),
-                col(&|i| v[i].z),
-                col(&|i| v[i].length()),
-                col(&|i| (x[i] - x0[i]).length()),
-            ];
-            let mut names = vec!["speed", DISPLACEMENT_COLUMN];
-            if let Some(p) = &water_pressure {
-                cols.push(p[nr.clone()].to_vec());
-                names.push(WATER_PRESSURE_COLUMN);
-            }
-            let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
-            let pc = PointCloud::new(
-                t_ns,
-                &columns(&[&POSITION_COLUMNS, &VELOCITY_COLUMNS, &names]),
-                &refs,
-            );
-            recorder.write_json(
-                &format!("/nodes/{}", body.name),
-                schemas::POINT_CLOUD_NAME,
-                schemas::point_cloud,
-                clock.time_s,
-                &pc,
-            );
+            snapshot.write_nodes(&mut recorder, b);
         }
         if recorder.wants(Channel::Elements) {
-            let centroid = |e: usize| {
-                ws.connectivity[e]
-                    .iter()
-                    .map(|&n| x[n as usize])
-                    .sum::<DVec3>()
-                    / 8.0
-            };
-            let col = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { er.clone().map(f).collect() };
-            let cols = [
-                col(&|e| centroid(e).x),
-                col(&|e| centroid(e).y),
-                col(&|e| centroid(e).z),
-                col(&|e| stress[e].von_mises()),
-                col(&|e| stress[e].pressure()),
-                col(&|e| stress[e].xx),
-                col(&|e| stress[e].yy),
-                col(&|e| stress[e].zz),
-                col(&|e| stress[e].xy),
-                col(&|e| stress[e].yz),
-                col(&|e| stress[e].zx),
-                col(&|e| {
-                    let d = strain[e].deviator();
-                    (2.0 / 3.0 * d.ddot(&d)).max(0.0).sqrt()
-                }),
-                col(&|e| state[e].volume_m3 / state[e].initial_volume_m3 - 1.0),
-                col(&|e| state[e].internal_energy_j),
-                col(&|e| state[e].hourglass_energy_j),
-                col(&|e| material[e].equivalent_plastic_strain),
-                col(&|e| material[e].plastic_strain_rate),
-                col(&|e| material[e].damage),
-                col(&|e| if state[e].eroded { 1.0 } else { 0.0 }),
-            ];
-            let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
-            let pc = PointCloud::new(
-                t_ns,
-                &columns(&[
-                    &POSITION_COLUMNS,
-                    &["von_mises", "pressure"],
-                    &STRESS_COLUMNS,
-                    &[
-                        "equivalent_strain",
-                        "volumetric_strain",
-                        "internal_energy",
-                        "hourglass_energy",
-                        "plastic_strain",
-                        "plastic_strain_rate",
-                        "damage",
-                        ERODED_COLUMN,
-                    ],
-                ]),
-                &refs,
-            );
-            recorder.write_json(
-                &format!("/elements/{}", body.name),
-                schemas::POINT_CLOUD_NAME,
-                schemas::point_cloud,
-                clock.time_s,
-                &pc,
-            );
+            snapshot.write_elements(&mut recorder, b);
         }
         if recorder.wants(Channel::Surface) {
-            // Compact the surface's nodes; colour by the chosen field (element fields are
-            // averaged over the elements around each node).
-            let faces = &surfaces.bodies[b];
-            let mut local = std::collections::HashMap::new();
-            let mut order = Vec::new();
-            for f in faces {
-                for &n in f {
-                    local.entry(n).or_insert_with(|| {
-                        order.push(n);
-                        order.len() as u32 - 1
-                    });
-                }
-            }
-            let field = recorder.config.surface_field;
-            let values: Vec<f64> = order
-                .iter()
-                .map(|&n| {
-                    let n = n as usize;
-                    // Average over the node's live elements.
-                    let average = |f: &dyn Fn(usize) -> f64| {
-                        let (sum, count) = ws
-                            .incidence
-                            .of(n)
-                            .iter()
-                            .map(|(e, _)| *e as usize)
-                            .filter(|e| !ws.eroded[*e])
-                            .fold((0.0, 0usize), |(s, c), e| (s + f(e), c + 1));
-                        sum / count.max(1) as f64
-                    };
-                    match field {
-                        SurfaceField::VonMises => average(&|e| stress[e].von_mises()),
-                        SurfaceField::Pressure => average(&|e| stress[e].pressure()),
-                        SurfaceField::PlasticStrain => {
-                            average(&|e| material[e].equivalent_plastic_strain)
-                        }
-                        SurfaceField::Damage => average(&|e| material[e].damage),
-                        SurfaceField::Speed => v[n].length(),
-                        SurfaceField::Displacement => (x[n] - x0[n]).length(),
-                        SurfaceField::WaterPressure => {
-                            water_pressure.as_ref().map_or(0.0, |p| p[n])
-                        }
-                    }
-                })
-                .collect();
-            let points: Vec<[f64; 3]> = order.iter().map(|&n| x[n as usize].to_array()).collect();
-            let quads: Vec<[u32; 4]> = faces.iter().map(|f| f.map(|n| local[&n])).collect();
-            let field_name = match field {
-                SurfaceField::VonMises => "von_mises_pa",
-                SurfaceField::Pressure => "pressure_pa",
-                SurfaceField::PlasticStrain => "plastic_strain",
-                SurfaceField::Damage => "damage",
-                SurfaceField::Speed => "speed_m_s",
-                SurfaceField::Displacement => "displacement_m",
-                SurfaceField::WaterPressure => "water_pressure_pa",
-            };
-            let update = surface_update(t_ns, &body.name, field_name, &points, &values, &quads);
-            recorder.write_json(
-                &format!("/surface/{}", body.name),
-                schemas::SCENE_UPDATE_NAME,
-                schemas::scene_update,
-                clock.time_s,
-                &update,
-            );
+            snapshot.write_surface(&mut recorder, b);
         }
+    }
+}
+
+type SnapshotNodes<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static NodeSlot,
+        &'static Position,
+        &'static Velocity,
+        &'static InitialPosition,
+    ),
+>;
+type SnapshotElements<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static ElementSlot,
+        &'static Stress,
+        &'static Strain,
+        &'static ElementState,
+        &'static MaterialState,
+    ),
+>;
+
+/// The FE state of one snapshot, gathered by slot: what the channel writers read.
+struct Snapshot<'a> {
+    ws: &'a SolidWorkspace,
+    surfaces: &'a ExteriorFaces,
+    time_s: f64,
+    t_ns: u64,
+    x: Vec<DVec3>,
+    v: Vec<DVec3>,
+    x0: Vec<DVec3>,
+    /// Element fields, gathered only when a channel shows them (else empty).
+    stress: Vec<SymTensor>,
+    strain: Vec<SymTensor>,
+    state: Vec<ElementState>,
+    material: Vec<MaterialState>,
+    /// The water's pressure on the nodes (Pa), in scenes with water, when a channel shows it.
+    water_pressure: Option<Vec<f64>>,
+}
+
+impl<'a> Snapshot<'a> {
+    #[allow(clippy::too_many_arguments)]
+    fn gather(
+        recorder: &Recorder,
+        clock: &SimClock,
+        ws: &'a SolidWorkspace,
+        surfaces: &'a ExteriorFaces,
+        nodes: &SnapshotNodes,
+        elements: &SnapshotElements,
+        sph: Option<&SphWorkspace>,
+        contact: Option<&kerf_systems::contact::BodyContact>,
+    ) -> Self {
+        let n = ws.node_count();
+        let mut x = vec![DVec3::ZERO; n];
+        let mut v = vec![DVec3::ZERO; n];
+        let mut x0 = vec![DVec3::ZERO; n];
+        for (slot, p, vel, init) in nodes.iter() {
+            let s = slot.0 as usize;
+            x[s] = p.0;
+            v[s] = vel.0;
+            x0[s] = init.0;
+        }
+        let ne = if recorder.wants(Channel::Elements) || recorder.wants(Channel::Surface) {
+            ws.element_count()
+        } else {
+            0
+        };
+        let mut stress = vec![SymTensor::ZERO; ne];
+        let mut strain = vec![SymTensor::ZERO; ne];
+        let mut state = vec![ElementState::default(); ne];
+        let mut material = vec![MaterialState::default(); ne];
+        if ne > 0 {
+            for (slot, s, e, st, m) in elements.iter() {
+                let i = slot.0 as usize;
+                stress[i] = s.0;
+                strain[i] = e.0;
+                state[i] = *st;
+                material[i] = *m;
+            }
+        }
+        // Zero off the wetted surface.
+        let shows_water = recorder.wants(Channel::Nodes)
+            || (recorder.wants(Channel::Surface)
+                && recorder.config.surface_field == SurfaceField::WaterPressure);
+        let water_pressure = sph.filter(|_| shows_water).map(|s| {
+            let force = contact.map_or(&[][..], |c| &c.water_force_n[..]);
+            kerf_systems::sph::fe_mirror::node_pressure(&s.fe_faces, force, n)
+        });
+        Self {
+            ws,
+            surfaces,
+            time_s: clock.time_s,
+            t_ns: recorder.log_time_ns(clock.time_s),
+            x,
+            v,
+            x0,
+            stress,
+            strain,
+            state,
+            material,
+            water_pressure,
+        }
+    }
+
+    /// `/mesh/<body>`: the initial positions, elements and surface, once.
+    fn write_mesh(&self, recorder: &mut Recorder, b: usize) {
+        let (ws, body) = (self.ws, &self.ws.bodies[b]);
+        let base = body.nodes.start;
+        let nodes_range = body.nodes.start as usize..body.nodes.end as usize;
+        let record = MeshRecord {
+            body: body.name.clone(),
+            initial_positions_m: self.x0[nodes_range].iter().map(|p| p.to_array()).collect(),
+            elements: ws.connectivity[body.elements.start as usize..body.elements.end as usize]
+                .iter()
+                .map(|c| c.map(|n| n - base))
+                .collect(),
+            surface: self.surfaces.bodies[b]
+                .iter()
+                .map(|f| f.map(|n| n - base))
+                .collect(),
+        };
+        recorder.write_json(
+            &format!("/mesh/{}", body.name),
+            schemas::MESH_NAME,
+            schemas::mesh,
+            self.time_s,
+            &record,
+        );
+    }
+
+    /// `/nodes/<body>`: positions, velocities, speed, displacement (and the water's
+    /// pressure in scenes with water).
+    fn write_nodes(&self, recorder: &mut Recorder, b: usize) {
+        let body = &self.ws.bodies[b];
+        let nr = body.nodes.start as usize..body.nodes.end as usize;
+        let (x, v, x0) = (&self.x, &self.v, &self.x0);
+        let col = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { nr.clone().map(f).collect() };
+        let mut cols = vec![
+            col(&|i| x[i].x),
+            col(&|i| x[i].y),
+            col(&|i| x[i].z),
+            col(&|i| v[i].x),
+            col(&|i| v[i].y),
+            col(&|i| v[i].z),
+            col(&|i| v[i].length()),
+            col(&|i| (x[i] - x0[i]).length()),
+        ];
+        let mut names = vec!["speed", DISPLACEMENT_COLUMN];
+        if let Some(p) = &self.water_pressure {
+            cols.push(p[nr.clone()].to_vec());
+            names.push(WATER_PRESSURE_COLUMN);
+        }
+        let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
+        let pc = PointCloud::new(
+            self.t_ns,
+            &columns(&[&POSITION_COLUMNS, &VELOCITY_COLUMNS, &names]),
+            &refs,
+        );
+        recorder.write_json(
+            &format!("/nodes/{}", body.name),
+            schemas::POINT_CLOUD_NAME,
+            schemas::point_cloud,
+            self.time_s,
+            &pc,
+        );
+    }
+
+    /// `/elements/<body>`: centroids, stress, strains, energies, plastic state, erosion.
+    fn write_elements(&self, recorder: &mut Recorder, b: usize) {
+        let (ws, body) = (self.ws, &self.ws.bodies[b]);
+        let er = body.elements.start as usize..body.elements.end as usize;
+        let (x, stress, strain) = (&self.x, &self.stress, &self.strain);
+        let (state, material) = (&self.state, &self.material);
+        let centroid = |e: usize| {
+            ws.connectivity[e]
+                .iter()
+                .map(|&n| x[n as usize])
+                .sum::<DVec3>()
+                / 8.0
+        };
+        let col = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { er.clone().map(f).collect() };
+        let cols = [
+            col(&|e| centroid(e).x),
+            col(&|e| centroid(e).y),
+            col(&|e| centroid(e).z),
+            col(&|e| stress[e].von_mises()),
+            col(&|e| stress[e].pressure()),
+            col(&|e| stress[e].xx),
+            col(&|e| stress[e].yy),
+            col(&|e| stress[e].zz),
+            col(&|e| stress[e].xy),
+            col(&|e| stress[e].yz),
+            col(&|e| stress[e].zx),
+            col(&|e| {
+                let d = strain[e].deviator();
+                (2.0 / 3.0 * d.ddot(&d)).max(0.0).sqrt()
+            }),
+            col(&|e| state[e].volume_m3 / state[e].initial_volume_m3 - 1.0),
+            col(&|e| state[e].internal_energy_j),
+            col(&|e| state[e].hourglass_energy_j),
+            col(&|e| material[e].equivalent_plastic_strain),
+            col(&|e| material[e].plastic_strain_rate),
+            col(&|e| material[e].damage),
+            col(&|e| if state[e].eroded { 1.0 } else { 0.0 }),
+        ];
+        let refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
+        let pc = PointCloud::new(
+            self.t_ns,
+            &columns(&[
+                &POSITION_COLUMNS,
+                &["von_mises", "pressure"],
+                &STRESS_COLUMNS,
+                &[
+                    "equivalent_strain",
+                    "volumetric_strain",
+                    "internal_energy",
+                    "hourglass_energy",
+                    "plastic_strain",
+                    "plastic_strain_rate",
+                    "damage",
+                    ERODED_COLUMN,
+                ],
+            ]),
+            &refs,
+        );
+        recorder.write_json(
+            &format!("/elements/{}", body.name),
+            schemas::POINT_CLOUD_NAME,
+            schemas::point_cloud,
+            self.time_s,
+            &pc,
+        );
+    }
+
+    /// `/surface/<body>`: the exterior faces on their own compacted nodes, coloured by the
+    /// chosen field (element fields averaged over the live elements around each node).
+    fn write_surface(&self, recorder: &mut Recorder, b: usize) {
+        let (ws, body) = (self.ws, &self.ws.bodies[b]);
+        let faces = &self.surfaces.bodies[b];
+        let mut local = std::collections::HashMap::new();
+        let mut order = Vec::new();
+        for f in faces {
+            for &n in f {
+                local.entry(n).or_insert_with(|| {
+                    order.push(n);
+                    order.len() as u32 - 1
+                });
+            }
+        }
+        let field = recorder.config.surface_field;
+        let (x, v, x0) = (&self.x, &self.v, &self.x0);
+        let (stress, material) = (&self.stress, &self.material);
+        let values: Vec<f64> = order
+            .iter()
+            .map(|&n| {
+                let n = n as usize;
+                let average = |f: &dyn Fn(usize) -> f64| {
+                    let (sum, count) = ws
+                        .incidence
+                        .of(n)
+                        .iter()
+                        .map(|(e, _)| *e as usize)
+                        .filter(|e| !ws.eroded[*e])
+                        .fold((0.0, 0usize), |(s, c), e| (s + f(e), c + 1));
+                    sum / count.max(1) as f64
+                };
+                match field {
+                    SurfaceField::VonMises => average(&|e| stress[e].von_mises()),
+                    SurfaceField::Pressure => average(&|e| stress[e].pressure()),
+                    SurfaceField::PlasticStrain => {
+                        average(&|e| material[e].equivalent_plastic_strain)
+                    }
+                    SurfaceField::Damage => average(&|e| material[e].damage),
+                    SurfaceField::Speed => v[n].length(),
+                    SurfaceField::Displacement => (x[n] - x0[n]).length(),
+                    SurfaceField::WaterPressure => {
+                        self.water_pressure.as_ref().map_or(0.0, |p| p[n])
+                    }
+                }
+            })
+            .collect();
+        let points: Vec<[f64; 3]> = order.iter().map(|&n| x[n as usize].to_array()).collect();
+        let quads: Vec<[u32; 4]> = faces.iter().map(|f| f.map(|n| local[&n])).collect();
+        let field_name = match field {
+            SurfaceField::VonMises => "von_mises_pa",
+            SurfaceField::Pressure => "pressure_pa",
+            SurfaceField::PlasticStrain => "plastic_strain",
+            SurfaceField::Damage => "damage",
+            SurfaceField::Speed => "speed_m_s",
+            SurfaceField::Displacement => "displacement_m",
+            SurfaceField::WaterPressure => "water_pressure_pa",
+        };
+        let update = surface_update(self.t_ns, &body.name, field_name, &points, &values, &quads);
+        recorder.write_json(
+            &format!("/surface/{}", body.name),
+            schemas::SCENE_UPDATE_NAME,
+            schemas::scene_update,
+            self.time_s,
+            &update,
+        );
     }
 }
 

@@ -32,7 +32,8 @@ use super::locate::FieldPath;
 use super::schema::*;
 use kerf_systems::resources::TimeStepControl;
 
-use super::validate::{Checker, Issue};
+use super::locate::Issue;
+use super::validate::Checker;
 
 /// An `AwjCase(..)` file.
 #[derive(Clone, Debug, Deserialize, Serialize)]

@@ -13,6 +13,14 @@ pub enum Seg {
     Key(String),
 }
 
+/// One problem with a scene, at a field (found by validation, or by spawning what validation
+/// cannot see, such as a mesh cut).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Issue {
+    pub path: FieldPath,
+    pub message: String,
+}
+
 /// A path like `bodies[0].mesh.radius`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct FieldPath(pub Vec<Seg>);

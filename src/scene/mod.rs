@@ -12,9 +12,9 @@ pub mod validate;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
+pub use locate::Issue;
 pub use locate::{FieldPath, SourceMap};
 pub use schema::Scene;
-pub use validate::Issue;
 
 /// A problem found in a scene, located in its file.
 #[derive(Clone, Debug, PartialEq)]

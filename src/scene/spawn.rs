@@ -6,14 +6,14 @@ use glam::DVec3;
 use kerf_systems::components::*;
 use kerf_systems::contact::{RigidWall, WallMethod, Walls};
 use kerf_systems::diagnostics::{DiagnosticsConfig, EnergyReport};
-use kerf_systems::erosion::ExteriorFaces;
-use kerf_systems::integrate::EnergyLedger;
-use kerf_systems::loads::NodalLoads;
 use kerf_systems::materials::{
     JohnsonCook, JohnsonCookDamage, LinearElastic, MaterialTable, MieGruneisen, SolidMaterial,
 };
 use kerf_systems::resources::*;
+use kerf_systems::solid::erosion::ExteriorFaces;
 use kerf_systems::solid::hex8::{self, ElementParams, HourglassControl};
+use kerf_systems::solid::integrate::EnergyLedger;
+use kerf_systems::solid::loads::NodalLoads;
 use kerf_systems::solid::rigid::{MassProperties, RigidMotion, RigidRotation};
 use kerf_systems::solid::{BodyMesh, BodyOptions, ErosionParams, SolidWorkspace, lumped_masses};
 
@@ -24,8 +24,8 @@ use kerf_systems::sph::{
 };
 
 use super::locate::FieldPath;
+use super::locate::Issue;
 use super::schema::{self, Body as BodySpec, Dof as DofSpec, Mesh, Region, Scene};
-use super::validate::Issue;
 use crate::mesh::{self, HexMesh, MeshQuality};
 
 /// What spawning made of one body (printed by `kerf check`).
@@ -787,7 +787,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     world.init_resource::<TimeStepLimits>();
     world.init_resource::<EventLog>();
     world.init_resource::<Failure>();
-    world.init_resource::<StageTimings>();
+    world.init_resource::<kerf_systems::counters::StageTimings>();
     world.init_resource::<EnergyLedger>();
     world.init_resource::<EnergyReport>();
     Ok(reports)

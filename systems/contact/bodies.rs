@@ -43,19 +43,18 @@
 //! counted, reported once per body pair as a `contact_pass_through_warning` event, and never
 //! silent.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use crate::SimSet;
 use crate::components::*;
-use crate::erosion::ExteriorFaces;
+use crate::counters::StageTimings;
 use crate::geometry::surface::{ClosestPoint, Face, FaceGrid, closest_on_quad};
 use crate::resources::*;
 use crate::solid::SolidWorkspace;
+use crate::solid::erosion::ExteriorFaces;
 use crate::sph::SphWorkspace;
+use crate::{Method, StagePart};
 
 /// The scene's contact options.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -333,16 +332,6 @@ fn search(
     }
 }
 
-/// Adds the FE faces the fluid meets as mirrors to the NeighbourGrid stage (scenes with SPH
-/// fluids and FE solids), before the SPH neighbour grid.
-pub fn add_fluid_surface_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(
-        fluid_surface
-            .in_set(SimSet::NeighbourGrid)
-            .before(crate::sph::systems::neighbour_grid),
-    );
-}
-
 type SurfaceNodes<'w, 's> = Query<
     'w,
     's,
@@ -362,11 +351,9 @@ pub fn fluid_surface(
     mut contact: ResMut<BodyContact>,
     ws: Res<SolidWorkspace>,
     exterior: Res<ExteriorFaces>,
-    mut timings: ResMut<StageTimings>,
     nodes: SurfaceNodes,
     bodies: Query<&Body>,
 ) {
-    let started = Instant::now();
     let mut scratch = std::mem::take(&mut contact.scratch);
     scratch.resize(ws.node_count());
     let NodeScratch { x, v, held, .. } = &mut scratch;
@@ -387,7 +374,6 @@ pub fn fluid_surface(
             v: f.nodes.map(|i| v[i as usize]),
         }));
     contact.scratch = scratch;
-    timings.add(SimSet::NeighbourGrid, started);
 }
 
 /// Body id of each solid (in solid order).
@@ -446,16 +432,23 @@ fn refresh_surface<'a>(
     contact.surface.as_ref().expect("just built")
 }
 
-/// Adds body contact to the Contact stage, before the walls (whose kinematic prediction
-/// then includes the contact forces).
-pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(
-        body_contact
-            .in_set(SimSet::Contact)
-            .after(crate::loads::apply_gravity)
-            .before(super::wall::rigid_walls),
-    );
-}
+/// Contact between bodies: penalty contact in the Contact stage after the body forces and
+/// before the walls (whose kinematic prediction then includes the contact forces), and, in
+/// scenes with SPH fluids and FE solids, the FE faces the fluid meets as mirrors, in the
+/// NeighbourGrid stage before the SPH neighbour grid.
+pub const METHOD: Method = Method {
+    name: "body contact",
+    needed: |world| world.contains_resource::<BodyContact>(),
+    add_systems: |world, schedule| {
+        schedule.add_systems(body_contact.in_set(StagePart::BodyContact));
+        let has_particles = world
+            .get_resource::<crate::sph::SphWorkspace>()
+            .is_some_and(|s| s.particle_count() > 0);
+        if has_particles && world.resource::<SolidWorkspace>().element_count() > 0 {
+            schedule.add_systems(fluid_surface.in_set(StagePart::FluidSurface));
+        }
+    },
+};
 
 type ContactNodes<'w, 's> = Query<
     'w,
@@ -491,7 +484,6 @@ pub fn body_contact(
     clock: Res<SimClock>,
     mut ws: ResMut<SolidWorkspace>,
     exterior: Res<ExteriorFaces>,
-    failure: Res<Failure>,
     sph: Option<Res<SphWorkspace>>,
     mut events: ResMut<EventLog>,
     mut timings: ResMut<StageTimings>,
@@ -499,10 +491,6 @@ pub fn body_contact(
     mut particles: ContactParticles,
     bodies: Query<&Body>,
 ) {
-    let started = Instant::now();
-    if failure.is_set() {
-        return;
-    }
     let (dt, dt_prev) = (clock.dt_s, clock.dt_prev_s);
     let dt_avg = 0.5 * (dt + dt_prev);
     let params = contact.params;
@@ -553,7 +541,6 @@ pub fn body_contact(
         contact.surface = Some(surface);
         contact.scratch = scratch;
         contact.water_force_n.clear();
-        timings.add(SimSet::Contact, started);
         return;
     }
     let NodeScratch {
@@ -806,7 +793,6 @@ pub fn body_contact(
     contact.scratch = scratch;
     contact.water_force_n = water_force;
     timings.counts.contacts += contact.pairs.iter().map(|p| p.contacts as u64).sum::<u64>();
-    timings.add(SimSet::Contact, started);
 }
 
 /// Whether the quad lies in a coordinate plane with all four nodes held along its normal.

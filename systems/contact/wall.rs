@@ -16,15 +16,14 @@
 //! begin and end of contact per body as events. SPH fluids meet walls as mirror planes
 //! ([`crate::sph::boundaries`]); their force is added to the wall's here.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
-use crate::SimSet;
 use crate::components::*;
+use crate::counters::StageTimings;
 use crate::resources::*;
 use crate::solid::SolidWorkspace;
+use crate::{Method, StagePart};
 
 /// How a wall enforces non-penetration.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,10 +139,14 @@ pub fn penalty_normal_force(gap: f64, mass: f64, dt: f64, scale: f64) -> f64 {
     scale * mass / (dt * dt) * (-gap)
 }
 
-/// Adds the wall system to the Contact stage.
-pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(rigid_walls.in_set(SimSet::Contact));
-}
+/// Rigid planar walls, last in the Contact stage.
+pub const METHOD: Method = Method {
+    name: "walls",
+    needed: |world| world.contains_resource::<Walls>(),
+    add_systems: |_, schedule| {
+        schedule.add_systems(rigid_walls.in_set(StagePart::Walls));
+    },
+};
 
 type WallNodes<'w, 's> = Query<
     'w,
@@ -171,7 +174,6 @@ pub fn rigid_walls(
     bodies: Query<&Body>,
     fluid: Option<Res<crate::sph::SphWorkspace>>,
 ) {
-    let started = Instant::now();
     let dt = clock.dt_s;
     let dt_avg = 0.5 * (clock.dt_prev_s + dt);
     let body_count = bodies.iter().count();
@@ -282,7 +284,6 @@ pub fn rigid_walls(
             }
         }
     }
-    timings.add(SimSet::Contact, started);
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Contact surfaces of the FE bodies: their exterior quads (kept current by erosion in
-//! [`crate::erosion::ExteriorFaces`]), the closest point on a quad, and a broad phase on a
+//! [`crate::solid::erosion::ExteriorFaces`]), the closest point on a quad, and a broad phase on a
 //! uniform grid. Plain functions and data, testable without a World.
 //!
 //! A quad is split into four triangles around its centroid (the centroid standing for the

@@ -3,17 +3,15 @@
 //! then periodic wrapping, the wall guard, the smoothing-length update and the energy
 //! bookkeeping of the fluid bodies.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
 use super::boundaries::reflect_from_wall;
 use super::workspace::SphWorkspace;
-use crate::SimSet;
 use crate::components::*;
-use crate::integrate::EnergyLedger;
+use crate::counters::StageTimings;
 use crate::resources::*;
+use crate::solid::integrate::EnergyLedger;
 
 type ParticleQuery<'w, 's> = Query<
     'w,
@@ -56,10 +54,6 @@ pub fn leapfrog(
     mut bodies: Query<(&mut BodySummary, &mut FluidSummary)>,
     mut heat_trapezoid: Local<Vec<(f64, f64)>>,
 ) {
-    let started = Instant::now();
-    if failure.is_set() {
-        return;
-    }
     let ws = &mut *ws;
     let (dt, dt_avg) = (clock.dt_s, 0.5 * (clock.dt_prev_s + clock.dt_s));
     let mut sums = vec![FluidSums::default(); ws.fluids.len()];
@@ -181,5 +175,4 @@ pub fn leapfrog(
     ledger.last_fluid_external_j = external;
     ledger.last_fluid_boundary_j = boundary;
     timings.counts.points_integrated += ws.particle_count() as u64;
-    timings.add(SimSet::Integrate, started);
 }

@@ -41,29 +41,29 @@ use bevy_ecs::prelude::*;
 
 pub use eos::{FluidEos, FluidMaterial};
 pub use kernels::{Kernel, SmoothingKernel};
-pub use workspace::{DensityMethod, FluidBody, SphCounters, SphParams, SphWorkspace};
+pub use workspace::{DensityMethod, FluidBody, SphParams, SphWorkspace};
 
-use crate::SimSet;
+use crate::{Method, SimSet, StagePart};
 
-/// Adds the SPH systems to their stages.
-pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems((
-        systems::neighbour_grid.in_set(SimSet::NeighbourGrid),
-        systems::kernel_sums.in_set(SimSet::KernelSums),
-        // After the nodes' update: both write body summaries (of different bodies).
-        integrate::leapfrog
-            .in_set(SimSet::Integrate)
-            .after(crate::integrate::central_difference),
-    ));
-}
-
-/// Adds the inlets and outlets (a scene with `inflow` or `outlets`): after the step's
-/// start, before every system of the first stage (the particle set is then fixed for the
-/// step). Its time counts in NeighbourGrid's.
-pub fn add_open_boundaries_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(
-        open_boundaries::open_boundaries
-            .after(crate::clock::begin_step)
-            .before(SimSet::NeighbourGrid),
-    );
-}
+/// SPH fluids: the neighbour grid, the kernel sums and the particles' integrator, and the
+/// inlets and outlets in a scene that has them (first in NeighbourGrid: the particle set is
+/// then fixed for the step).
+pub const METHOD: Method = Method {
+    name: "sph",
+    needed: |world| {
+        world
+            .get_resource::<SphWorkspace>()
+            .is_some_and(|s| s.particle_count() > 0)
+    },
+    add_systems: |world, schedule| {
+        schedule.add_systems((
+            systems::neighbour_grid.in_set(StagePart::FluidNeighbours),
+            systems::kernel_sums.in_set(SimSet::KernelSums),
+            integrate::leapfrog.in_set(StagePart::FluidMotion),
+        ));
+        if world.resource::<SphWorkspace>().has_open_boundaries() {
+            schedule
+                .add_systems(open_boundaries::open_boundaries.in_set(StagePart::OpenBoundaries));
+        }
+    },
+};

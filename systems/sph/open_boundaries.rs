@@ -30,15 +30,11 @@
 //! in lattice order. Everything downstream goes by slot, so the run is the same for any
 //! thread count.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
 use super::workspace::SphWorkspace;
-use crate::SimSet;
 use crate::components::*;
-use crate::resources::{Failure, StageTimings};
 
 /// `particle_inflow` of a particle that is not held by an inlet.
 pub const FREE: u16 = u16::MAX;
@@ -230,10 +226,6 @@ pub fn renumber(
 /// past an outlet, feeds the inlets' new layers, renumbers the slots and books the energy
 /// that came in and went out (`SphWorkspace::open_boundary_work_j`).
 pub fn open_boundaries(world: &mut World) {
-    let started = Instant::now();
-    if world.resource::<Failure>().is_set() {
-        return;
-    }
     world.resource_scope(|world, mut ws: Mut<SphWorkspace>| {
         let ws = &mut *ws;
         ws.open_boundary_work_j = 0.0;
@@ -357,9 +349,6 @@ pub fn open_boundaries(world: &mut World) {
             }
         }
     });
-    world
-        .resource_mut::<StageTimings>()
-        .add(SimSet::NeighbourGrid, started);
 }
 
 #[cfg(test)]

@@ -2,15 +2,12 @@
 //! components, run the plain functions of [`super::neighbour_grid`] and
 //! [`super::kernel_sums`] on the workspace arrays, and write the results back.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
 use super::kernel_sums::{density_pass, force_pass};
 use super::workspace::{DensityMethod, SphWorkspace};
-use crate::SimSet;
 use crate::components::*;
 use crate::parallel::{argmin, chunked_reduce, chunked_sum};
 use crate::resources::*;
@@ -32,16 +29,7 @@ type GatherQuery<'w, 's> = Query<
 
 /// Stage NeighbourGrid: gathers positions, velocities, masses, smoothing lengths and
 /// densities, builds the boundary ghosts, sorts by cell and builds the neighbour lists.
-pub fn neighbour_grid(
-    mut ws: ResMut<SphWorkspace>,
-    failure: Res<Failure>,
-    mut timings: ResMut<StageTimings>,
-    particles: GatherQuery,
-) {
-    let started = Instant::now();
-    if failure.is_set() {
-        return;
-    }
+pub fn neighbour_grid(mut ws: ResMut<SphWorkspace>, particles: GatherQuery) {
     let ws = &mut *ws;
     let n = ws.particle_count();
     ws.slot_x.resize(n, DVec3::ZERO);
@@ -60,7 +48,6 @@ pub fn neighbour_grid(
         ws.slot_alpha[s] = alpha.0;
     }
     ws.sort_and_list();
-    timings.add(SimSet::NeighbourGrid, started);
 }
 
 type WriteBackQuery<'w, 's> = Query<
@@ -88,15 +75,10 @@ pub fn kernel_sums(
     mut failure: ResMut<Failure>,
     mut limits: ResMut<TimeStepLimits>,
     mut events: ResMut<EventLog>,
-    mut timings: ResMut<StageTimings>,
     mut particles: WriteBackQuery,
     mut summaries: Query<&mut FluidSummary>,
     mut warned: Local<Vec<bool>>,
 ) {
-    let started = Instant::now();
-    if failure.is_set() {
-        return;
-    }
     let ws = &mut *ws;
     let g = gravity.map_or(DVec3::ZERO, |g| g.0);
     let n = ws.particle_count();
@@ -395,7 +377,6 @@ pub fn kernel_sums(
             *summary = s;
         }
     }
-    timings.add(SimSet::KernelSums, started);
 }
 
 /// Density (continuity update or summation), pressure, sound speed and viscosity switch of

@@ -18,6 +18,7 @@ use super::kernel_sums::{ChunkForces, DensityOut, ForceOut, PairParams, Particle
 use super::kernels::Kernel;
 use super::neighbour_grid::{CellGrid, NeighbourLists};
 use crate::components::BodyId;
+use crate::counters::SphCounters;
 
 /// How density is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -109,17 +110,6 @@ pub struct FluidBody {
     pub h0_m: f64,
     /// Slot range of its particles.
     pub particles: std::ops::Range<u32>,
-}
-
-/// Counters of the last step (for `/stats` and the benchmarks).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SphCounters {
-    pub particles: u64,
-    pub ghosts: u64,
-    /// Neighbours summed over the real particles: the pair interactions of one force
-    /// evaluation, counted as DualSPHysics does.
-    pub pair_interactions: u64,
-    pub cells: u64,
 }
 
 /// The SPH stages' shared state.

@@ -3,12 +3,11 @@
 //! external work of the step; [`crate::clock::advance_clock`] runs after every integrator
 //! (the SPH one is [`crate::sph::integrate`]).
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 
-use crate::SimSet;
+use crate::StagePart;
 use crate::components::*;
+use crate::counters::StageTimings;
 use crate::resources::*;
 use crate::solid::{NodeColumns, NodeSums, SolidWorkspace, in_slot_order};
 
@@ -34,9 +33,9 @@ pub struct EnergyLedger {
     pub last_fluid_boundary_j: f64,
 }
 
-/// Adds the node integrator to the Integrate stage.
+/// Adds the node integrator to the Integrate stage (its first part).
 pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(central_difference.in_set(SimSet::Integrate));
+    schedule.add_systems(central_difference.in_set(StagePart::SolidMotion));
 }
 
 type NodeQuery<'w, 's> = Query<
@@ -64,10 +63,6 @@ pub fn central_difference(
     mut nodes: NodeQuery,
     mut bodies: Query<&mut BodySummary>,
 ) {
-    let started = Instant::now();
-    if failure.is_set() {
-        return;
-    }
     let ws = &mut *ws;
     let n = ws.node_count();
     let (dt, dt_prev) = (clock.dt_s, clock.dt_prev_s);
@@ -157,5 +152,4 @@ pub fn central_difference(
         }
     }
     timings.counts.points_integrated += n as u64;
-    timings.add(SimSet::Integrate, started);
 }

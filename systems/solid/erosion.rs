@@ -10,8 +10,6 @@
 //! elements; their internal and hourglass energy moves to the body's eroded energy, which
 //! the energy balance keeps.
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
@@ -39,6 +37,19 @@ impl ExteriorFaces {
     }
 }
 
+/// Whether some body can lose elements: an erosion criterion is on (damage only where its
+/// material has a damage model).
+pub fn needed(world: &World) -> bool {
+    let materials = world.resource::<crate::materials::MaterialTable>();
+    world.resource::<SolidWorkspace>().bodies.iter().any(|b| {
+        let e = b.erosion;
+        (e.damage && materials.get(b.material).has_damage())
+            || e.inverted
+            || e.min_time_step_s.is_some()
+            || e.min_jacobian_ratio.is_some()
+    })
+}
+
 /// Adds element deletion to the ErosionDeletion stage.
 pub fn add_to_schedule(schedule: &mut Schedule) {
     schedule.add_systems(erode_elements.in_set(SimSet::ErosionDeletion));
@@ -51,14 +62,11 @@ pub fn erode_elements(
     clock: Res<SimClock>,
     mut faces: ResMut<ExteriorFaces>,
     mut events: ResMut<EventLog>,
-    mut timings: ResMut<StageTimings>,
-    failure: Res<Failure>,
     mut elements: Query<&mut ElementState>,
     nodes: Query<&Position>,
     mut bodies: Query<&mut BodySummary>,
 ) {
-    let started = Instant::now();
-    if failure.is_set() || ws.erode.iter().all(|e| e.is_none()) {
+    if ws.erode.iter().all(|e| e.is_none()) {
         return;
     }
     let ws = &mut *ws;
@@ -115,5 +123,4 @@ pub fn erode_elements(
             faces.version += 1;
         }
     }
-    timings.add(SimSet::ErosionDeletion, started);
 }

@@ -8,12 +8,11 @@
 //! run directly on the component columns; otherwise the components are gathered into the
 //! workspace mirrors by slot and scattered back (see [`crate::solid`]).
 
-use std::time::Instant;
-
 use bevy_ecs::prelude::*;
 
 use crate::SimSet;
 use crate::components::*;
+use crate::counters::StageTimings;
 use crate::materials::MaterialTable;
 use crate::resources::*;
 use crate::solid::hex8::ElementFailure;
@@ -61,7 +60,6 @@ pub fn hex8_stress_update(
     mut elements: ElementQuery,
     mut bodies: Query<(&Body, &mut BodySummary)>,
 ) {
-    let started = Instant::now();
     let ws = &mut *ws;
     let dt = clock.dt_prev_s;
     let (n, ne) = (ws.node_count(), ws.element_count());
@@ -104,7 +102,6 @@ pub fn hex8_stress_update(
 
     if let Some(e) = sums.iter().filter_map(|s| s.first_failure).min() {
         raise_element_failure(ws, e as usize, &clock, &mut failure);
-        timings.add(SimSet::StressUpdate, started);
         return;
     }
     for (body, s) in ws.bodies.iter().zip(&sums) {
@@ -129,7 +126,6 @@ pub fn hex8_stress_update(
         }
     }
     timings.counts.elements_updated += ne as u64;
-    timings.add(SimSet::StressUpdate, started);
 }
 
 /// The general path: gather the components into the mirrors by slot, run the passes,

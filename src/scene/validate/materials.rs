@@ -1,0 +1,177 @@
+//! The scene's materials: every model's constants in their physical ranges.
+
+use super::*;
+
+/// Every material: its constants finite and in range, an EOS or damage model where it has one.
+pub(super) fn check_materials(c: &mut Checker, scene: &Scene) {
+    let root = FieldPath::root();
+    if scene.materials.is_empty() {
+        c.fail(root.field("materials"), "at least one material is needed");
+    }
+    for (name, m) in &scene.materials {
+        let p = root.field("materials").key(name);
+        match m {
+            Material::Elastic {
+                density,
+                youngs_modulus,
+                poisson_ratio,
+            } => {
+                c.positive(p.field("density"), "density (kg/m^3)", *density);
+                c.positive(
+                    p.field("youngs_modulus"),
+                    "Young's modulus (Pa)",
+                    *youngs_modulus,
+                );
+                if !(*poisson_ratio > -1.0 && *poisson_ratio < 0.5) {
+                    c.fail(
+                        p.field("poisson_ratio"),
+                        format!(
+                            "Poisson's ratio must lie in (-1, 0.5) for a stable isotropic solid, got {poisson_ratio}"
+                        ),
+                    );
+                }
+            }
+            Material::JohnsonCook {
+                density,
+                shear_modulus,
+                yield_stress,
+                hardening,
+                hardening_exponent,
+                strain_rate_coefficient,
+                reference_strain_rate,
+                eos,
+                damage,
+            } => {
+                c.positive(p.field("density"), "density (kg/m^3)", *density);
+                c.positive(
+                    p.field("shear_modulus"),
+                    "shear modulus (Pa)",
+                    *shear_modulus,
+                );
+                c.non_negative(
+                    p.field("yield_stress"),
+                    "yield stress A (Pa)",
+                    *yield_stress,
+                );
+                c.non_negative(p.field("hardening"), "hardening B (Pa)", *hardening);
+                c.positive(
+                    p.field("hardening_exponent"),
+                    "hardening exponent n",
+                    *hardening_exponent,
+                );
+                c.non_negative(
+                    p.field("strain_rate_coefficient"),
+                    "strain-rate coefficient C",
+                    *strain_rate_coefficient,
+                );
+                c.positive(
+                    p.field("reference_strain_rate"),
+                    "reference strain rate (1/s)",
+                    *reference_strain_rate,
+                );
+                let Eos::MieGruneisen {
+                    sound_speed,
+                    slope,
+                    gruneisen,
+                    volume_correction,
+                } = eos;
+                let ep = p.field("eos");
+                c.positive(
+                    ep.field("sound_speed"),
+                    "bulk sound speed C0 (m/s)",
+                    *sound_speed,
+                );
+                c.non_negative(ep.field("slope"), "Hugoniot slope S", *slope);
+                c.non_negative(ep.field("gruneisen"), "Gruneisen coefficient", *gruneisen);
+                if !volume_correction.is_finite() {
+                    c.fail(
+                        ep.field("volume_correction"),
+                        "the volume correction must be finite",
+                    );
+                }
+                if let Some(d) = damage {
+                    let dp = p.field("damage");
+                    for (name, v) in [("d1", d.d1), ("d2", d.d2), ("d3", d.d3), ("d4", d.d4)] {
+                        if !v.is_finite() {
+                            c.fail(dp.field(name), format!("{name} must be finite, got {v}"));
+                        }
+                    }
+                    if !(d.triaxiality_cutoff.is_finite()) {
+                        c.fail(
+                            dp.field("triaxiality_cutoff"),
+                            "the triaxiality cut-off must be finite",
+                        );
+                    }
+                    if !(d.failure_strain_floor >= 0.0 && d.failure_strain_floor < 10.0) {
+                        c.fail(
+                            dp.field("failure_strain_floor"),
+                            format!(
+                                "the failure-strain floor must lie in [0, 10), got {}",
+                                d.failure_strain_floor
+                            ),
+                        );
+                    }
+                    // With these constants, does the failure strain ever allow damage?
+                    if d.d1 + d.d2 * (d.d3 / 3.0).exp() <= 0.0 {
+                        c.fail(
+                            dp.field("d1"),
+                            "the failure strain in uniaxial tension, D1 + D2 exp(D3/3), must be positive",
+                        );
+                    }
+                }
+            }
+            Material::Fluid {
+                density,
+                eos,
+                viscosity,
+                min_pressure,
+            } => {
+                c.positive(p.field("density"), "density (kg/m^3)", *density);
+                let ep = p.field("eos");
+                match *eos {
+                    FluidEos::MieGruneisen {
+                        sound_speed,
+                        slope,
+                        gruneisen,
+                    } => {
+                        c.positive(
+                            ep.field("sound_speed"),
+                            "bulk sound speed C0 (m/s)",
+                            sound_speed,
+                        );
+                        c.non_negative(ep.field("slope"), "Hugoniot slope S", slope);
+                        if gruneisen != 0.0 {
+                            c.fail(
+                                ep.field("gruneisen"),
+                                format!(
+                                    "SPH fluids use a barotropic EOS (pressure from density alone): the Gruneisen coefficient must be 0, got {gruneisen}"
+                                ),
+                            );
+                        }
+                    }
+                    FluidEos::Tait {
+                        sound_speed,
+                        exponent,
+                    } => {
+                        c.positive(ep.field("sound_speed"), "sound speed c0 (m/s)", sound_speed);
+                        if !(exponent >= 1.0 && exponent.is_finite()) {
+                            c.fail(
+                                ep.field("exponent"),
+                                format!("the Tait exponent must be at least 1, got {exponent}"),
+                            );
+                        }
+                    }
+                }
+                c.non_negative(p.field("viscosity"), "dynamic viscosity (Pa s)", *viscosity);
+                if let Some(pmin) = min_pressure
+                    && !(*pmin <= 0.0 && pmin.is_finite())
+                {
+                    c.fail(
+                        p.field("min_pressure"),
+                        format!("the tension cut-off must be zero or negative (Pa), got {pmin}"),
+                    );
+                }
+            }
+        }
+    }
+}
