@@ -8,12 +8,12 @@
 //! the particle on its way through the water (contact with the plate comes later).
 //! Criterion's "elements/s" is entity-steps per second (FE elements + nodes + particles).
 
-use std::time::Duration;
-
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use kerf::Simulation;
 use kerf::scene::SceneFile;
 use kerf::systems::counters::StageTimings;
-use kerf::{OutputTarget, SimOptions, Simulation};
+
+mod common;
 
 /// The default case at `element_size_m`, warmed up by a few steps.
 fn simulation(element_size_m: f64, threads: usize) -> Simulation {
@@ -27,14 +27,7 @@ fn simulation(element_size_m: f64, threads: usize) -> Simulation {
     )
     .unwrap();
     scene.scene.output.channels = Vec::new();
-    let mut sim = Simulation::with_options(
-        scene,
-        SimOptions {
-            threads: Some(threads),
-            output: OutputTarget::Disabled,
-        },
-    )
-    .unwrap();
+    let mut sim = common::unrecorded(scene, Some(threads));
     for _ in 0..3 {
         sim.step().unwrap();
     }
@@ -65,11 +58,7 @@ fn stage_split(sim: &mut Simulation, steps: usize) -> (Vec<f64>, f64) {
 }
 
 fn bench(crit: &mut Criterion) {
-    let mut group = crit.benchmark_group("awj_default_60um");
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(10));
+    let mut group = common::group(crit, "awj_default_60um", 10);
     for threads in [1usize, 2] {
         let mut sim = simulation(60e-6, threads);
         let n = entities(&sim);

@@ -9,8 +9,6 @@
 //! costs: the systems' queries and change ticks, and the bookkeeping systems of a step
 //! (force clearing, time-step choice, energy diagnostics).
 
-use std::time::Duration;
-
 use bevy_ecs::entity::Entity;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
@@ -25,7 +23,8 @@ use kerf::systems::solid::{
     BodyMesh, BodyOptions, ElementColumns, ErosionParams, NodeColumns, SolidWorkspace,
     lumped_masses,
 };
-use kerf::{OutputTarget, SimOptions, Simulation};
+
+mod common;
 
 /// Cells per axis for about `n` elements.
 fn cells(n: usize) -> [usize; 3] {
@@ -181,11 +180,7 @@ fn scene(c: [usize; 3]) -> SceneFile {
 }
 
 fn bench(crit: &mut Criterion) {
-    let mut group = crit.benchmark_group("hex8_elastic_step");
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(6));
+    let mut group = common::group(crit, "hex8_elastic_step", 6);
     for n in [10_000usize, 100_000, 1_000_000] {
         let c = cells(n);
         let elements = c.iter().product::<usize>();
@@ -198,14 +193,7 @@ fn bench(crit: &mut Criterion) {
         }
         // The schedule on all cores (2 here) and on one thread: the thread scaling.
         for (name, threads) in [("ecs_schedule", None), ("ecs_schedule_1_thread", Some(1))] {
-            let mut sim = Simulation::with_options(
-                scene(c),
-                SimOptions {
-                    threads,
-                    output: OutputTarget::Disabled,
-                },
-            )
-            .unwrap();
+            let mut sim = common::unrecorded(scene(c), threads);
             sim.step().unwrap();
             group.bench_function(BenchmarkId::new(name, n), |b| {
                 b.iter(|| sim.step().unwrap())
@@ -219,11 +207,7 @@ fn bench(crit: &mut Criterion) {
 /// shear that stays below yield) and plastic (a fast shear: every element returns to the
 /// flow stress every step), so the cost of the radial return shows.
 fn bench_johnson_cook(crit: &mut Criterion) {
-    let mut group = crit.benchmark_group("hex8_johnson_cook_step");
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(6));
+    let mut group = common::group(crit, "hex8_johnson_cook_step", 6);
     for n in [100_000usize, 1_000_000] {
         let c = cells(n);
         group.throughput(Throughput::Elements(c.iter().product::<usize>() as u64));

@@ -10,13 +10,13 @@
 //! `force_pass`): the difference is what the ECS gather/scatter and the per-particle
 //! bookkeeping (EOS, summaries, time-step limits, integration) cost.
 
-use std::time::Duration;
-
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use kerf::Simulation;
 use kerf::scene::SceneFile;
 use kerf::systems::sph::SphWorkspace;
 use kerf::systems::sph::kernel_sums::{density_pass, force_pass};
-use kerf::{OutputTarget, SimOptions, Simulation};
+
+mod common;
 
 const DX: f64 = 20e-6;
 
@@ -50,14 +50,7 @@ fn scene(cells: usize) -> SceneFile {
 }
 
 fn simulation(cells: usize, threads: usize) -> Simulation {
-    let mut sim = Simulation::with_options(
-        scene(cells),
-        SimOptions {
-            threads: Some(threads),
-            output: OutputTarget::Disabled,
-        },
-    )
-    .unwrap();
+    let mut sim = common::unrecorded(scene(cells), Some(threads));
     sim.step().unwrap();
     sim
 }
@@ -73,11 +66,7 @@ fn plain_step(ws: &mut SphWorkspace) {
 }
 
 fn bench(crit: &mut Criterion) {
-    let mut group = crit.benchmark_group("sph_step");
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(8));
+    let mut group = common::group(crit, "sph_step", 8);
     for (n, cells) in [(10_000usize, 22usize), (100_000, 46), (1_000_000, 100)] {
         for threads in [1usize, 2] {
             let mut sim = simulation(cells, threads);

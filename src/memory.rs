@@ -198,47 +198,42 @@ fn polyhedron_counts(volume: f64, h: f64) -> (usize, usize) {
     (elements + elements / 4, elements)
 }
 
-/// Bytes per node: components (two change ticks each), workspace and set-up arrays.
+/// Bytes of one entity's components in bevy's tables: each component's size (what bevy
+/// registers for the bundle spawning uses) and its two change ticks, and the entity id.
+fn component_bytes<B: bevy_ecs::bundle::Bundle>() -> usize {
+    let mut world = bevy_ecs::world::World::new();
+    let ids: Vec<_> = world.register_bundle::<B>().explicit_components().to_vec();
+    let components = world.components();
+    let sizes: usize = ids
+        .iter()
+        .filter_map(|id| components.get_info(*id))
+        .map(|info| info.layout().size())
+        .sum();
+    sizes
+        + ids.len() * 2 * std::mem::size_of::<u32>()
+        + std::mem::size_of::<bevy_ecs::entity::Entity>()
+}
+
+/// Bytes per node: components (the bundle spawning uses), workspace and set-up arrays.
 pub fn bytes_per_node() -> usize {
-    use kerf_systems::components::*;
     use std::mem::size_of;
-    let tick = 2 * size_of::<u32>();
-    let components = size_of::<Position>() * 2
-        + size_of::<Velocity>()
-        + size_of::<Mass>()
-        + size_of::<Force>()
-        + size_of::<NodeSlot>()
-        + size_of::<BodyId>()
-        + size_of::<Constraint>()
-        + size_of::<bevy_ecs::entity::Entity>()
-        + 8 * tick;
+    let components = component_bytes::<kerf_systems::components::NodeBundle>();
     // Workspace: entity, body, 2 vectors (internal and contact force).
     let workspace = size_of::<bevy_ecs::entity::Entity>() + 2 + 2 * size_of::<DVec3>();
     // Set-up: the generated mesh, the boundary-condition, load and mass arrays, the entity
     // lists and bevy's entity metadata.
     let setup = size_of::<DVec3>() * 2
-        + size_of::<Constraint>()
+        + size_of::<kerf_systems::components::Constraint>()
         + size_of::<f64>()
         + size_of::<bevy_ecs::entity::Entity>()
         + 24;
     components + workspace + setup
 }
 
-/// Bytes per element, as for nodes.
+/// Bytes per element: components (the bundle spawning uses), workspace and set-up arrays.
 pub fn bytes_per_element() -> usize {
-    use kerf_systems::components::*;
     use std::mem::size_of;
-    let tick = 2 * size_of::<u32>();
-    let components = size_of::<Hex8>()
-        + size_of::<ElementSlot>()
-        + size_of::<BodyId>()
-        + size_of::<MaterialId>()
-        + size_of::<Stress>()
-        + size_of::<Strain>()
-        + size_of::<ElementState>()
-        + size_of::<HourglassForce>()
-        + size_of::<bevy_ecs::entity::Entity>()
-        + 8 * tick;
+    let components = component_bytes::<kerf_systems::components::ElementBundle>();
     // Workspace: entity, body, connectivity, corner forces, failure, incidence.
     let workspace = size_of::<bevy_ecs::entity::Entity>()
         + 2
@@ -258,11 +253,7 @@ pub fn particle_bytes(particles: usize, pairs: usize) -> usize {
     if particles == 0 {
         return 0;
     }
-    let tick = 2 * size_of::<u32>();
-    let components = 2 * size_of::<DVec3>() * 2 // position, velocity, acceleration
-        + 7 * size_of::<f64>() // mass, density, pressure, h, density rate, heat, alpha
-        + size_of::<u32>() + 2 + size_of::<bevy_ecs::entity::Entity>()
-        + 12 * tick;
+    let components = component_bytes::<kerf_systems::sph::open_boundaries::ParticleBundle>();
     // Slot arrays (x, v, m, h, rho, alpha, grad scale, fluid, entity, rank, accelerations).
     let slots = 2 * 24 + 5 * 8 + 2 + 8 + 4 + 3 * 24 + 8;
     // Sorted arrays with their ghosts (~20% more on open boxes), grid keys, pass outputs.

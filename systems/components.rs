@@ -265,3 +265,30 @@ pub struct FluidSummary {
     /// Particles put back in front of a wall they had crossed (since the start).
     pub wall_reflections: u64,
 }
+
+/// The components an FE node is spawned with (the memory estimate prices the same type).
+pub type NodeBundle = (
+    FeNode,
+    NodeSlot,
+    BodyId,
+    Position,
+    InitialPosition,
+    Velocity,
+    Mass,
+    Force,
+    Constraint,
+);
+
+/// The components a hex8 element is spawned with (the memory estimate prices the same
+/// type).
+pub type ElementBundle = (
+    Hex8,
+    ElementSlot,
+    BodyId,
+    MaterialId,
+    Stress,
+    Strain,
+    HourglassForce,
+    ElementState,
+    MaterialState,
+);

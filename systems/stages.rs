@@ -33,7 +33,9 @@ pub enum SimSet {
 }
 
 impl SimSet {
+    /// How many stages a step has.
     pub const COUNT: usize = 7;
+    /// Every stage, in the order a step runs them.
     pub const ALL: [SimSet; Self::COUNT] = [
         SimSet::NeighbourGrid,
         SimSet::KernelSums,
@@ -44,10 +46,12 @@ impl SimSet {
         SimSet::Record,
     ];
 
+    /// The stage's place in [`SimSet::ALL`] (and in the per-stage counters).
     pub fn index(self) -> usize {
         self as usize
     }
 
+    /// The stage's name, as `kerf check` and `kerf play` print it.
     pub fn name(self) -> &'static str {
         match self {
             SimSet::NeighbourGrid => "NeighbourGrid",
@@ -132,7 +136,9 @@ impl StagePart {
 /// The timer systems just before and after each stage.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum StageTimer {
+    /// Just before the stage: starts its clock.
     Start(SimSet),
+    /// Just after the stage: books its time.
     End(SimSet),
 }
 
@@ -142,8 +148,11 @@ pub enum StageTimer {
 /// force models.
 #[derive(Clone, Copy)]
 pub struct Method {
+    /// What `kerf check` and the docs call it.
     pub name: &'static str,
+    /// Whether the spawned World has what the method works on.
     pub needed: fn(&World) -> bool,
+    /// Adds the method's systems (and the optional ones the World needs) to the step.
     pub add_systems: fn(&World, &mut Schedule),
 }
 

@@ -155,3 +155,35 @@ fn a_scene_too_big_for_memory_is_refused_before_anything_is_built() {
     );
     assert_eq!(code, Some(0), "{out}{err}");
 }
+
+/// The estimate prices the bundles spawning uses (`NodeBundle`, `ElementBundle`,
+/// `ParticleBundle`): a component added to the entities some other way would go unpriced.
+#[test]
+fn the_estimate_prices_every_component_the_entities_carry() {
+    use bevy_ecs::prelude::*;
+    use kerf::systems::components::*;
+    use kerf::systems::sph::open_boundaries::ParticleBundle;
+    fn bundle_len<B: bevy_ecs::bundle::Bundle>() -> usize {
+        World::new()
+            .register_bundle::<B>()
+            .explicit_components()
+            .len()
+    }
+    fn carried<F: bevy_ecs::query::QueryFilter>(world: &mut World) -> usize {
+        let e = world
+            .query_filtered::<Entity, F>()
+            .iter(world)
+            .next()
+            .expect("an entity of this kind");
+        world.entity(e).archetype().component_count()
+    }
+    // Solids and water in one scene.
+    let mut sim = unrecorded(load_scene("validation/c2_jet_on_fe_plate.ron", &[]), 1);
+    let world = sim.world_mut();
+    assert_eq!(carried::<With<FeNode>>(world), bundle_len::<NodeBundle>());
+    assert_eq!(carried::<With<Hex8>>(world), bundle_len::<ElementBundle>());
+    assert_eq!(
+        carried::<With<SphParticle>>(world),
+        bundle_len::<ParticleBundle>()
+    );
+}

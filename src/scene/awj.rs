@@ -349,6 +349,11 @@ fn mirror_symmetric(mesh: &crate::mesh::HexMesh, tol: f64, axis: usize, at: f64)
     })
 }
 
+/// A vector as the scene file writes it.
+fn tuple(v: DVec3) -> Vec3 {
+    (v.x, v.y, v.z)
+}
+
 impl AwjCase {
     /// Density and sound speed of the water: the jet's material, or (no jet) the file's
     /// first fluid, which Bernoulli still needs.
@@ -371,23 +376,36 @@ impl AwjCase {
 
     /// Problems with the case's own fields (the expanded scene is validated as a scene).
     pub fn validate(&self) -> Vec<Issue> {
-        let root = FieldPath::root();
         let mut c = Checker::default();
-        let solid_material = |c: &mut Checker, path: FieldPath, name: &str| {
-            let solid = matches!(
-                self.materials.get(name),
-                Some(Material::Elastic { .. } | Material::JohnsonCook { .. })
+        self.check_workpiece(&mut c);
+        self.check_abrasive(&mut c);
+        self.check_speeds(&mut c);
+        self.check_placement(&mut c);
+        self.check_time(&mut c);
+        self.check_symmetry(&mut c);
+        c.issues
+    }
+
+    /// A material of this file that a solid can be made of.
+    fn check_solid_material(&self, c: &mut Checker, path: FieldPath, name: &str) {
+        let solid = matches!(
+            self.materials.get(name),
+            Some(Material::Elastic { .. } | Material::JohnsonCook { .. })
+        );
+        if !solid {
+            c.fail(
+                path,
+                format!("'{name}' is not a solid material of this file"),
             );
-            if !solid {
-                c.fail(
-                    path,
-                    format!("'{name}' is not a solid material of this file"),
-                );
-            }
-        };
+        }
+    }
+
+    /// The workpiece: a solid material, positive sizes, an impact zone inside it.
+    fn check_workpiece(&self, c: &mut Checker) {
+        let root = FieldPath::root();
         let w = &self.workpiece;
         let wp = root.field("workpiece");
-        solid_material(&mut c, wp.field("material"), &w.material);
+        self.check_solid_material(c, wp.field("material"), &w.material);
         let (size, zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
         if !(size.min_element() > 0.0 && size.is_finite()) {
             c.fail(
@@ -422,9 +440,14 @@ impl AwjCase {
                 ),
             );
         }
+    }
+
+    /// The particle: a solid material, positive sizes, a shape that can hold the nominal volume.
+    fn check_abrasive(&self, c: &mut Checker) {
+        let root = FieldPath::root();
         let a = &self.abrasive;
         let ap = root.field("abrasive");
-        solid_material(&mut c, ap.field("material"), &a.material);
+        self.check_solid_material(c, ap.field("material"), &a.material);
         c.positive(ap.field("element_size"), "element size (m)", a.element_size);
         c.positive(
             ap.field("nominal_diameter"),
@@ -468,6 +491,11 @@ impl AwjCase {
             }
             Shape::Icosahedron { edge } => c.positive(sp.field("edge"), "edge (m)", edge),
         }
+    }
+
+    /// The jet speed (Bernoulli needs the water) and the particle's speed rule.
+    fn check_speeds(&self, c: &mut Checker) {
+        let root = FieldPath::root();
         match self.jet_speed {
             JetSpeed::Bernoulli {
                 pump_pressure,
@@ -520,6 +548,12 @@ impl AwjCase {
                 c.positive(root.field("abrasive_speed"), "abrasive speed (m/s)", v)
             }
         }
+    }
+
+    /// Where and how the particle meets the plate: angle, distance, its place in the jet,
+    /// the traverse speed and the resolution scale.
+    fn check_placement(&self, c: &mut Checker) {
+        let root = FieldPath::root();
         if !(self.impact_angle_deg > 0.0 && self.impact_angle_deg <= 90.0) {
             c.fail(
                 root.field("impact_angle_deg"),
@@ -575,6 +609,11 @@ impl AwjCase {
                 ),
             );
         }
+    }
+
+    /// The time rules: positive limits and windows.
+    fn check_time(&self, c: &mut Checker) {
+        let root = FieldPath::root();
         let tp = root.field("time");
         if let Some(t) = self.time.max_time {
             c.positive(tp.field("max_time"), "max time (s)", t);
@@ -594,15 +633,18 @@ impl AwjCase {
             "rebound delay (s)",
             self.time.rebound_delay,
         );
-        // An explicit half or quarter the case does not have (only once the particle's
-        // mesh can be built: its own fields are sound).
+    }
+
+    /// An explicit half or quarter the case does not have (only once the particle's mesh can
+    /// be built: its own fields are sound).
+    fn check_symmetry(&self, c: &mut Checker) {
+        let root = FieldPath::root();
         if c.issues.is_empty()
             && self.symmetry != AwjSymmetry::Auto
             && let Err(why) = self.choose_symmetry(&self.particle_probe())
         {
             c.fail(root.field("symmetry"), why);
         }
-        c.issues
     }
 
     fn top_length(&self, base: f64, height: f64, depth: f64) -> f64 {
@@ -846,39 +888,9 @@ impl AwjCase {
 
         let w = &self.workpiece;
         let k = self.resolution_scale;
-        let (size, mut zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
-        // An even number of cells across the zone in x and z, so that its centre lines are
-        // node planes: the half and quarter models are then exact cuts of the whole mesh.
-        let h_zone = w.element_size * k;
-        for a in [0, 2] {
-            zone[a] = (2.0 * (0.5 * zone[a] / h_zone).round()).max(2.0) * h_zone;
-        }
-        let mid = DVec3::new(predicted.x, 0.0, predicted.z);
-        let tuple = |v: DVec3| (v.x, v.y, v.z);
-        let wp_min = mid + DVec3::new(-0.5 * size.x, -size.y, -0.5 * size.z);
-        let wp_max = mid + DVec3::new(0.5 * size.x, 0.0, 0.5 * size.z);
+        let (workpiece, bottom) = self.workpiece_body(predicted);
         let mut bodies = vec![
-            Body::Solid(SolidBody {
-                name: "workpiece".into(),
-                material: w.material.clone(),
-                mesh: Mesh::Box {
-                    min: tuple(wp_min),
-                    max: tuple(wp_max),
-                    element_size: w.coarse_element_size * k,
-                    refined: Some(RefinedZone {
-                        min: tuple(mid + DVec3::new(-0.5 * zone.x, -zone.y, -0.5 * zone.z)),
-                        max: tuple(mid + DVec3::new(0.5 * zone.x, 0.0, 0.5 * zone.z)),
-                        element_size: w.element_size * k,
-                    }),
-                    growth_ratio: w.growth_ratio,
-                },
-                velocity: (self.traverse_speed, 0.0, 0.0),
-                hourglass: w.hourglass,
-                bulk_viscosity: BulkViscosity::default(),
-                erosion: w.erosion,
-                mass_scaling: 1.0,
-                rigid: None,
-            }),
+            workpiece,
             Body::Solid(SolidBody {
                 name: "abrasive".into(),
                 material: self.abrasive.material.clone(),
@@ -917,57 +929,16 @@ impl AwjCase {
             ..Default::default()
         };
         if let Some(jet) = &self.jet {
-            let spacing = jet.spacing * k;
-            let radius = 0.5 * jet.diameter;
-            // Front disc: its lowest point half a spacing above the top face.
-            let gap = 0.5 * spacing;
-            let t0 = (gap + radius * theta.cos()) / theta.sin();
-            let front = -t0 * u;
-            let trim = trimmed_jet_length(max_time, v_w, self.water().map_or(0.0, |w| w.1));
-            // Always reach past the particle's far side, with room for a kernel support.
-            let extent = probe.nodes.iter().map(|p| p.length()).fold(0.0, f64::max);
-            let behind_particle = (centre - front).dot(-u) + extent + 4.0 * spacing;
-            let length = if jet.trim {
-                jet.length.min(trim.max(behind_particle))
-            } else {
-                jet.length
-            };
-            // A whole number of spacings: the lattice's layers are then exactly `spacing`
-            // apart from the front, and a trimmed jet's particles are a subset of the full
-            // jet's (otherwise the layers stretch with the length and the two runs start
-            // from different particles).
-            let length = (length / spacing).round().max(1.0) * spacing;
+            let (body, length, trim) = self.jet_body(jet, theta, u, v_w, max_time, centre, &probe);
             derived.jet_length_m = Some(length);
             derived.jet_trim_length_m = Some(trim);
-            bodies.push(Body::Fluid(FluidBody {
-                name: "jet".into(),
-                material: jet.material.clone(),
-                shape: FluidShape::Cylinder {
-                    base: tuple(front),
-                    axis: tuple(-u),
-                    diameter: jet.diameter,
-                    length,
-                    // No particle on the planes through the axis: the half and quarter
-                    // jets are exact cuts of the whole one.
-                    even_rows: true,
-                },
-                spacing,
-                velocity: tuple(v_w * u),
-                hydrostatic: false,
-                pressure: 0.0,
-                symmetry: Vec::new(),
-                clear_around: vec!["abrasive".into()],
-                inflow: jet
-                    .steady
-                    .then_some(crate::scene::schema::Inflow { layers: 4 }),
-            }));
+            bodies.push(body);
         }
         let driven = if self.traverse_speed == 0.0 {
             Dof::Fixed
         } else {
             Dof::Velocity(self.traverse_speed)
         };
-        let bottom = wp_min.y;
         let scene = Scene {
             name: self.name.clone(),
             description: self.description.clone(),
@@ -1012,6 +983,106 @@ impl AwjCase {
             }),
         };
         (scene, derived)
+    }
+
+    /// The workpiece: a box under the predicted impact point, graded from its impact zone
+    /// (an even number of cells across the zone in x and z), moving at the traverse speed;
+    /// and the height of its bottom face (m).
+    fn workpiece_body(&self, predicted: DVec3) -> (Body, f64) {
+        let w = &self.workpiece;
+        let k = self.resolution_scale;
+        let (size, mut zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
+        // An even number of cells across the zone in x and z, so that its centre lines are
+        // node planes: the half and quarter models are then exact cuts of the whole mesh.
+        let h_zone = w.element_size * k;
+        for a in [0, 2] {
+            zone[a] = (2.0 * (0.5 * zone[a] / h_zone).round()).max(2.0) * h_zone;
+        }
+        let mid = DVec3::new(predicted.x, 0.0, predicted.z);
+        let wp_min = mid + DVec3::new(-0.5 * size.x, -size.y, -0.5 * size.z);
+        let wp_max = mid + DVec3::new(0.5 * size.x, 0.0, 0.5 * size.z);
+        let body = Body::Solid(SolidBody {
+            name: "workpiece".into(),
+            material: w.material.clone(),
+            mesh: Mesh::Box {
+                min: tuple(wp_min),
+                max: tuple(wp_max),
+                element_size: w.coarse_element_size * k,
+                refined: Some(RefinedZone {
+                    min: tuple(mid + DVec3::new(-0.5 * zone.x, -zone.y, -0.5 * zone.z)),
+                    max: tuple(mid + DVec3::new(0.5 * zone.x, 0.0, 0.5 * zone.z)),
+                    element_size: w.element_size * k,
+                }),
+                growth_ratio: w.growth_ratio,
+            },
+            velocity: (self.traverse_speed, 0.0, 0.0),
+            hourglass: w.hourglass,
+            bulk_viscosity: BulkViscosity::default(),
+            erosion: w.erosion,
+            mass_scaling: 1.0,
+            rigid: None,
+        });
+        (body, wp_min.y)
+    }
+
+    /// The jet: a cylinder of water along the particle's path, its front half a spacing
+    /// above the plate, trimmed (where the case says) to what can reach the plate before
+    /// the end and at least past the particle; its length and trim length (m).
+    #[allow(clippy::too_many_arguments)]
+    fn jet_body(
+        &self,
+        jet: &Jet,
+        theta: f64,
+        u: DVec3,
+        v_w: f64,
+        max_time: f64,
+        centre: DVec3,
+        probe: &crate::mesh::HexMesh,
+    ) -> (Body, f64, f64) {
+        let k = self.resolution_scale;
+        let spacing = jet.spacing * k;
+        let radius = 0.5 * jet.diameter;
+        // Front disc: its lowest point half a spacing above the top face.
+        let gap = 0.5 * spacing;
+        let t0 = (gap + radius * theta.cos()) / theta.sin();
+        let front = -t0 * u;
+        let trim = trimmed_jet_length(max_time, v_w, self.water().map_or(0.0, |w| w.1));
+        // Always reach past the particle's far side, with room for a kernel support.
+        let extent = probe.nodes.iter().map(|p| p.length()).fold(0.0, f64::max);
+        let behind_particle = (centre - front).dot(-u) + extent + 4.0 * spacing;
+        let length = if jet.trim {
+            jet.length.min(trim.max(behind_particle))
+        } else {
+            jet.length
+        };
+        // A whole number of spacings: the lattice's layers are then exactly `spacing`
+        // apart from the front, and a trimmed jet's particles are a subset of the full
+        // jet's (otherwise the layers stretch with the length and the two runs start
+        // from different particles).
+        let length = (length / spacing).round().max(1.0) * spacing;
+        let body = Body::Fluid(FluidBody {
+            name: "jet".into(),
+            material: jet.material.clone(),
+            shape: FluidShape::Cylinder {
+                base: tuple(front),
+                axis: tuple(-u),
+                diameter: jet.diameter,
+                length,
+                // No particle on the planes through the axis: the half and quarter
+                // jets are exact cuts of the whole one.
+                even_rows: true,
+            },
+            spacing,
+            velocity: tuple(v_w * u),
+            hydrostatic: false,
+            pressure: 0.0,
+            symmetry: Vec::new(),
+            clear_around: vec!["abrasive".into()],
+            inflow: jet
+                .steady
+                .then_some(crate::scene::schema::Inflow { layers: 4 }),
+        });
+        (body, length, trim)
     }
 }
 

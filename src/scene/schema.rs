@@ -7,7 +7,9 @@ use std::collections::BTreeMap;
 
 use kerf_systems::diagnostics::DiagnosticsConfig;
 use kerf_systems::resources::TimeStepControl;
-use kerf_systems::solid::hex8;
+// The file format of these equals the physics types: deserialised directly.
+pub use kerf_systems::contact::WallMethod;
+pub use kerf_systems::solid::hex8::{BulkViscosity, HourglassControl as Hourglass, HourglassForm};
 use kerf_systems::sph::SphParams;
 use serde::{Deserialize, Serialize};
 
@@ -792,63 +794,6 @@ impl Axis {
     }
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
-pub enum HourglassForm {
-    /// No hourglass control (zero-energy modes are free).
-    Off,
-    Viscous,
-    #[default]
-    Stiffness,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Hourglass {
-    #[serde(default)]
-    pub form: HourglassForm,
-    #[serde(default = "default_hourglass_coefficient")]
-    pub coefficient: f64,
-}
-
-fn default_hourglass_coefficient() -> f64 {
-    hex8::HourglassControl::default().coefficient
-}
-
-impl Default for Hourglass {
-    fn default() -> Self {
-        Self {
-            form: HourglassForm::default(),
-            coefficient: default_hourglass_coefficient(),
-        }
-    }
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct BulkViscosity {
-    #[serde(default = "default_bulk_linear")]
-    pub linear: f64,
-    #[serde(default = "default_bulk_quadratic")]
-    pub quadratic: f64,
-}
-
-fn default_bulk_linear() -> f64 {
-    hex8::BulkViscosity::default().linear
-}
-
-fn default_bulk_quadratic() -> f64 {
-    hex8::BulkViscosity::default().quadratic
-}
-
-impl Default for BulkViscosity {
-    fn default() -> Self {
-        Self {
-            linear: default_bulk_linear(),
-            quadratic: default_bulk_quadratic(),
-        }
-    }
-}
-
 /// A kinematic boundary condition on the nodes of `body` inside `region` (initial
 /// positions).
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -924,16 +869,6 @@ pub enum Slip {
     Free,
     /// The fluid sticks to the wall (velocity zero there).
     NoSlip,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Default)]
-#[serde(deny_unknown_fields)]
-pub enum WallMethod {
-    #[default]
-    Kinematic,
-    Penalty {
-        scale: f64,
-    },
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

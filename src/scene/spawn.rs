@@ -4,14 +4,14 @@
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 use kerf_systems::components::*;
-use kerf_systems::contact::{RigidWall, WallMethod, Walls};
+use kerf_systems::contact::{RigidWall, Walls};
 use kerf_systems::diagnostics::{DiagnosticsConfig, EnergyReport};
 use kerf_systems::materials::{
     JohnsonCook, JohnsonCookDamage, LinearElastic, MaterialTable, MieGruneisen, SolidMaterial,
 };
 use kerf_systems::resources::*;
 use kerf_systems::solid::erosion::ExteriorFaces;
-use kerf_systems::solid::hex8::{self, ElementParams, HourglassControl};
+use kerf_systems::solid::hex8::{self, ElementParams};
 use kerf_systems::solid::integrate::EnergyLedger;
 use kerf_systems::solid::loads::NodalLoads;
 use kerf_systems::solid::rigid::{MassProperties, RigidMotion, RigidRotation};
@@ -322,7 +322,6 @@ pub fn build_material(m: &schema::Material) -> Option<Box<dyn SolidMaterial>> {
 /// reports, or issues (with field paths) found only now, such as a boundary-condition
 /// region that selects no nodes.
 pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, Vec<Issue>> {
-    let root = FieldPath::root();
     let mut issues = Vec::new();
 
     // Materials, in the (sorted) order of the scene's map.
@@ -342,7 +341,6 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     let mut nodal_loads = NodalLoads::default();
     let mut reports = Vec::new();
     for (b, spec) in scene.bodies.iter().enumerate() {
-        let path = root.field("bodies").index(b);
         let body = match spec {
             BodySpec::Solid(body) => body,
             BodySpec::Fluid(fluid) => {
@@ -352,397 +350,30 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
                 continue;
             }
         };
-        let material_id = materials
-            .names
-            .iter()
-            .position(|n| *n == body.material)
-            .expect("validated") as u16;
-        let material = materials.get(material_id);
-        let density = material.reference_density();
-        let (mut mesh, mut symmetry) = build_mesh(&body.mesh);
-        // The scene's symmetry planes cut every solid along element faces.
-        let cut_tol = if scene.symmetry.is_empty() {
-            0.0
-        } else {
-            cut_tolerance(&mesh)
-        };
-        for (i, plane) in scene.symmetry.iter().enumerate() {
-            let (a, at) = (plane.axis.index(), plane.at);
-            match cut_at_plane(&mut mesh, a, at, cut_tol) {
-                Ok(()) => symmetry.push((a, at)),
-                Err(message) => issues.push(Issue {
-                    path: root.field("symmetry").index(i),
-                    message: format!("body '{}': {message}", body.name),
-                }),
-            }
+        if let Some(r) = spawn_solid(
+            world,
+            scene,
+            b,
+            body,
+            &materials,
+            &mut ws,
+            &mut nodal_loads,
+            &mut issues,
+        ) {
+            reports.push(r);
         }
-        if mesh.elements.is_empty() {
-            issues.push(Issue {
-                path: path.field("mesh"),
-                message: "no element of this body lies on the modelled side of the symmetry planes"
-                    .into(),
-            });
-            continue;
-        }
-        let quality = mesh.quality();
-        if quality.min_jacobian_ratio <= 0.0 {
-            issues.push(Issue {
-                path: path.field("mesh"),
-                message: format!(
-                    "the generated mesh has an inverted element (Jacobian ratio {:.3})",
-                    quality.min_jacobian_ratio
-                ),
-            });
-            continue;
-        }
-
-        // Boundary conditions: symmetry planes, then the scene's, later ones overriding.
-        let mut constraints = vec![Constraint::default(); mesh.nodes.len()];
-        let size = quality.max_edge_m.max(1e-300);
-        // A rigid body's symmetry planes constrain its motion instead (below).
-        for &(axis, c0) in symmetry.iter().filter(|_| body.rigid.is_none()) {
-            for (p, con) in mesh.nodes.iter().zip(constraints.iter_mut()) {
-                if (p[axis] - c0).abs() <= 1e-9 * size {
-                    con.0[axis] = Dof::Velocity(0.0);
-                }
-            }
-        }
-        let (lo, hi) = mesh.nodes.iter().fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
-        let tol = 1e-6 * (hi - lo).length();
-        for (i, bc) in scene.boundary_conditions.iter().enumerate() {
-            if bc.body != body.name {
-                continue;
-            }
-            let dofs = [to_dof(bc.x), to_dof(bc.y), to_dof(bc.z)];
-            let selected = select(&mesh.nodes, &bc.region, tol);
-            for &n in &selected {
-                for (axis, dof) in constraints[n].0.iter_mut().zip(dofs) {
-                    if dof != Dof::Free {
-                        *axis = dof;
-                    }
-                }
-            }
-            if selected.is_empty() {
-                issues.push(Issue {
-                    path: root.field("boundary_conditions").index(i).field("region"),
-                    message: format!(
-                        "selects no nodes of body '{}' (its nodes span {:?} .. {:?} m)",
-                        body.name,
-                        lo.to_array(),
-                        hi.to_array()
-                    ),
-                });
-            }
-        }
-        let mut loads = vec![DVec3::ZERO; mesh.nodes.len()];
-        for (i, load) in scene.loads.iter().enumerate() {
-            if load.body != body.name {
-                continue;
-            }
-            let selected = select(&mesh.nodes, &load.region, tol);
-            if selected.is_empty() {
-                issues.push(Issue {
-                    path: root.field("loads").index(i).field("region"),
-                    message: format!(
-                        "selects no nodes of body '{}' (its nodes span {:?} .. {:?} m)",
-                        body.name,
-                        lo.to_array(),
-                        hi.to_array()
-                    ),
-                });
-                continue;
-            }
-            let share = DVec3::from(load.force) / selected.len() as f64;
-            for n in selected {
-                loads[n] += share;
-            }
-        }
-
-        // Bodies must start clear of the walls that act on them.
-        for (i, w) in scene.walls.iter().enumerate() {
-            if !w.bodies.is_empty() && !w.bodies.contains(&body.name) {
-                continue;
-            }
-            let (worst, _) = plane_extent(&mesh.nodes, w.point, w.normal);
-            if worst < -tol {
-                issues.push(Issue {
-                    path: root.field("walls").index(i).field("point"),
-                    message: format!(
-                        "body '{}' starts {:.4e} m behind wall '{}'; move the body or the wall",
-                        body.name, -worst, w.name
-                    ),
-                });
-            }
-        }
-
-        // Entities.
-        let velocity = DVec3::from(body.velocity);
-        let motion = match &body.rigid {
-            None => None,
-            Some(rigid) => {
-                match rigid_motion(
-                    &mesh,
-                    density * body.mass_scaling,
-                    velocity,
-                    rigid,
-                    &symmetry,
-                ) {
-                    Ok(motion) => Some(motion),
-                    Err(message) => {
-                        issues.push(Issue {
-                            path: path.field("rigid"),
-                            message,
-                        });
-                        continue;
-                    }
-                }
-            }
-        };
-        // A spinning rigid body's nodes start at v + w x r.
-        let node_velocity = |p: DVec3| match &motion {
-            Some(m) => {
-                m.velocity_m_s + m.angular_velocity(m.angular_momentum).cross(p - m.centre_m)
-            }
-            None => velocity,
-        };
-        let body_mesh = BodyMesh {
-            positions: &mesh.nodes,
-            connectivity: &mesh.elements,
-        };
-        let masses: Vec<f64> = lumped_masses(&body_mesh, density)
-            .into_iter()
-            .map(|m| m * body.mass_scaling)
-            .collect();
-        let body_id = BodyId(b as u16);
-        let body_entity = world.spawn(body_id).id();
-        let node_base = ws.node_count() as u32;
-        let node_entities: Vec<Entity> = world
-            .spawn_batch(
-                mesh.nodes
-                    .iter()
-                    .zip(&constraints)
-                    .zip(&masses)
-                    .enumerate()
-                    .map(|(i, ((p, c), m))| {
-                        (
-                            FeNode,
-                            NodeSlot(node_base + i as u32),
-                            body_id,
-                            Position(*p),
-                            InitialPosition(*p),
-                            Velocity(node_velocity(*p)),
-                            Mass(*m),
-                            Force::default(),
-                            *c,
-                        )
-                    }),
-            )
-            .collect();
-        let element_base = ws.element_count() as u32;
-        let element_entities: Vec<Entity> = world
-            .spawn_batch(mesh.elements.iter().enumerate().map(|(e, conn)| {
-                (
-                    Hex8 {
-                        nodes: conn.map(|n| node_entities[n as usize]),
-                    },
-                    ElementSlot(element_base + e as u32),
-                    body_id,
-                    MaterialId(material_id),
-                    Stress::default(),
-                    Strain::default(),
-                    HourglassForce::default(),
-                    {
-                        let v0 = hex8::volume(&mesh.corners(e));
-                        ElementState {
-                            initial_volume_m3: v0,
-                            volume_m3: v0,
-                            ..Default::default()
-                        }
-                    },
-                    MaterialState::default(),
-                )
-            }))
-            .collect();
-        let params = ElementParams {
-            hourglass: HourglassControl {
-                form: match body.hourglass.form {
-                    schema::HourglassForm::Off => hex8::HourglassForm::Off,
-                    schema::HourglassForm::Viscous => hex8::HourglassForm::Viscous,
-                    schema::HourglassForm::Stiffness => hex8::HourglassForm::Stiffness,
-                },
-                coefficient: body.hourglass.coefficient,
-            },
-            bulk_viscosity: hex8::BulkViscosity {
-                linear: body.bulk_viscosity.linear,
-                quadratic: body.bulk_viscosity.quadratic,
-            },
-        };
-        let (nodes, elements) = ws.add_body(
-            &body.name,
-            body_entity,
-            body_mesh,
-            &node_entities,
-            &element_entities,
-            BodyOptions {
-                material: material_id,
-                density,
-                params,
-                erosion: ErosionParams {
-                    damage: body.erosion.damage,
-                    inverted: body.erosion.inverted,
-                    min_time_step_s: body.erosion.min_time_step,
-                    min_jacobian_ratio: body.erosion.min_jacobian_ratio,
-                },
-                mass_scaling: body.mass_scaling,
-            },
-        );
-        let body_slot = ws.bodies.len() - 1;
-        for &(axis, at) in &symmetry {
-            ws.mark_symmetry_faces(body_slot, &mesh.nodes, axis, at, 1e-9 * size);
-        }
-        if let Some(motion) = motion {
-            ws.make_rigid(body_slot, motion);
-        }
-        for (i, &e) in node_entities.iter().enumerate() {
-            if loads[i] != DVec3::ZERO {
-                nodal_loads.entries.push((e, loads[i]));
-            }
-        }
-        let mass: f64 = masses.iter().sum();
-        world.entity_mut(body_entity).insert((
-            Body {
-                id: body_id,
-                name: body.name.clone(),
-                nodes: nodes.clone(),
-                elements,
-                particles: 0..0,
-            },
-            BodySummary {
-                mass_kg: mass,
-                ..Default::default()
-            },
-        ));
-        let probe = kerf_systems::materials::MaterialInput {
-            rate_of_deformation: Default::default(),
-            dt: 0.0,
-            relative_volume: 1.0,
-            relative_volume_old: 1.0,
-            density,
-            bulk_viscosity_pa: 0.0,
-        };
-        reports.push(BodyReport {
-            name: body.name.clone(),
-            material: body.material.clone(),
-            nodes: mesh.nodes.len(),
-            elements: mesh.elements.len(),
-            mass_kg: mass,
-            quality,
-            constrained_nodes: constraints.iter().filter(|c| !c.is_free()).count(),
-            wave_speed_m_s: material
-                .moduli(&Default::default(), &probe)
-                .wave_speed(density),
-            fluid: None,
-        });
     }
     if !issues.is_empty() {
         return Err(issues);
     }
 
-    let mut walls = Walls::default();
-    for (i, w) in scene.walls.iter().enumerate() {
-        let acts_on_fluid = scene.bodies.iter().any(|b| {
-            matches!(b, BodySpec::Fluid(_))
-                && (w.bodies.is_empty() || w.bodies.iter().any(|n| n == b.name()))
-        });
-        if acts_on_fluid {
-            sph.boundaries.mirrors.push(MirrorPlane {
-                wall: Some(i),
-                point: DVec3::from(w.point),
-                normal: DVec3::from(w.normal).normalize(),
-                no_slip: w.slip == schema::Slip::NoSlip,
-                bodies: (!w.bodies.is_empty()).then(|| {
-                    w.bodies
-                        .iter()
-                        .filter_map(|n| scene.bodies.iter().position(|b| b.name() == n))
-                        .map(|b| b as u16)
-                        .collect()
-                }),
-            });
-        }
-        let mut wall = RigidWall::new(
-            w.name.clone(),
-            DVec3::from(w.point),
-            DVec3::from(w.normal),
-            match w.method {
-                schema::WallMethod::Kinematic => WallMethod::Kinematic,
-                schema::WallMethod::Penalty { scale } => WallMethod::Penalty { scale },
-            },
-        );
-        if !w.bodies.is_empty() {
-            wall.bodies = Some(
-                w.bodies
-                    .iter()
-                    .map(|n| {
-                        BodyId(
-                            scene
-                                .bodies
-                                .iter()
-                                .position(|b| b.name() == n)
-                                .expect("validated") as u16,
-                        )
-                    })
-                    .collect(),
-            );
-        }
-        walls.walls.push(wall);
-    }
+    let walls = spawn_walls(scene, &mut sph);
 
     if !nodal_loads.entries.is_empty() {
         world.insert_resource(nodal_loads);
     }
     if !sph.fluids.is_empty() {
-        sph.boundaries.periodic = scene
-            .periodic
-            .iter()
-            .map(|p| PeriodicAxis {
-                axis: p.axis.index(),
-                min: p.min,
-                max: p.max,
-            })
-            .collect();
-        sph.wall_pressure = scene
-            .output
-            .wall_pressure
-            .iter()
-            .map(|spec| {
-                let w = walls
-                    .walls
-                    .iter()
-                    .position(|w| w.name == spec.wall)
-                    .expect("validated");
-                let wall = &walls.walls[w];
-                kerf_systems::sph::wall_pressure::WallPressure::new(
-                    w,
-                    wall.point,
-                    wall.normal,
-                    spec.bin,
-                )
-            })
-            .collect();
-        sph.wall_count = walls.walls.len();
-        sph.outlets = scene
-            .outlets
-            .iter()
-            .map(|o| kerf_systems::sph::open_boundaries::Outlet {
-                name: o.name.clone(),
-                point: DVec3::from(o.point),
-                normal: DVec3::from(o.normal).normalize(),
-                removed: 0,
-            })
-            .collect();
+        fluid_boundaries(scene, &walls, &mut sph);
         world.insert_resource(sph);
     }
     let gravity = DVec3::from(scene.gravity);
@@ -771,6 +402,106 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     if !walls.walls.is_empty() {
         world.insert_resource(walls);
     }
+    insert_run_resources(world, scene);
+    Ok(reports)
+}
+
+/// The scene's walls as rigid walls, and as mirror planes of the fluids they act on.
+fn spawn_walls(scene: &Scene, sph: &mut SphWorkspace) -> Walls {
+    let mut walls = Walls::default();
+    for (i, w) in scene.walls.iter().enumerate() {
+        let acts_on_fluid = scene.bodies.iter().any(|b| {
+            matches!(b, BodySpec::Fluid(_))
+                && (w.bodies.is_empty() || w.bodies.iter().any(|n| n == b.name()))
+        });
+        if acts_on_fluid {
+            sph.boundaries.mirrors.push(MirrorPlane {
+                wall: Some(i),
+                point: DVec3::from(w.point),
+                normal: DVec3::from(w.normal).normalize(),
+                no_slip: w.slip == schema::Slip::NoSlip,
+                bodies: (!w.bodies.is_empty()).then(|| {
+                    w.bodies
+                        .iter()
+                        .filter_map(|n| scene.bodies.iter().position(|b| b.name() == n))
+                        .map(|b| b as u16)
+                        .collect()
+                }),
+            });
+        }
+        let mut wall = RigidWall::new(
+            w.name.clone(),
+            DVec3::from(w.point),
+            DVec3::from(w.normal),
+            w.method,
+        );
+        if !w.bodies.is_empty() {
+            wall.bodies = Some(
+                w.bodies
+                    .iter()
+                    .map(|n| {
+                        BodyId(
+                            scene
+                                .bodies
+                                .iter()
+                                .position(|b| b.name() == n)
+                                .expect("validated") as u16,
+                        )
+                    })
+                    .collect(),
+            );
+        }
+        walls.walls.push(wall);
+    }
+    walls
+}
+
+/// The fluids' periodic axes, wall-pressure bins and outlets, and the wall count.
+fn fluid_boundaries(scene: &Scene, walls: &Walls, sph: &mut SphWorkspace) {
+    sph.boundaries.periodic = scene
+        .periodic
+        .iter()
+        .map(|p| PeriodicAxis {
+            axis: p.axis.index(),
+            min: p.min,
+            max: p.max,
+        })
+        .collect();
+    sph.wall_pressure = scene
+        .output
+        .wall_pressure
+        .iter()
+        .map(|spec| {
+            let w = walls
+                .walls
+                .iter()
+                .position(|w| w.name == spec.wall)
+                .expect("validated");
+            let wall = &walls.walls[w];
+            kerf_systems::sph::wall_pressure::WallPressure::new(
+                w,
+                wall.point,
+                wall.normal,
+                spec.bin,
+            )
+        })
+        .collect();
+    sph.wall_count = walls.walls.len();
+    sph.outlets = scene
+        .outlets
+        .iter()
+        .map(|o| kerf_systems::sph::open_boundaries::Outlet {
+            name: o.name.clone(),
+            point: DVec3::from(o.point),
+            normal: DVec3::from(o.normal).normalize(),
+            removed: 0,
+        })
+        .collect();
+}
+
+/// The clock, the time-step control, the diagnostics' limits and the bookkeeping every run
+/// needs.
+fn insert_run_resources(world: &mut World, scene: &Scene) {
     world.insert_resource(SimClock::default());
     world.insert_resource(TimeStepControl {
         safety_factor: scene.time.safety_factor,
@@ -790,7 +521,6 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Result<Vec<BodyReport>, 
     world.init_resource::<kerf_systems::counters::StageTimings>();
     world.init_resource::<EnergyLedger>();
     world.init_resource::<EnergyReport>();
-    Ok(reports)
 }
 
 /// The SPH method choices of a scene.
@@ -1043,6 +773,382 @@ fn upstream_layers(positions: &[DVec3], velocity: DVec3, inflow: schema::Inflow)
         pitch_m: pitch,
         count: inflow.layers,
     }
+}
+
+/// A body's mesh after the symmetry cuts, the planes it was cut at (axis, coordinate) and its
+/// quality.
+type CutMesh = (HexMesh, Vec<(usize, f64)>, mesh::MeshQuality);
+
+/// A solid body's mesh from its generator, cut by the scene's symmetry planes (the planes
+/// it was cut at), with its quality; `None` where no element is left or one is inverted.
+fn solid_mesh(
+    scene: &Scene,
+    body: &schema::SolidBody,
+    path: &FieldPath,
+    issues: &mut Vec<Issue>,
+) -> Option<CutMesh> {
+    let root = FieldPath::root();
+    let (mut mesh, mut symmetry) = build_mesh(&body.mesh);
+    // The scene's symmetry planes cut every solid along element faces.
+    let cut_tol = if scene.symmetry.is_empty() {
+        0.0
+    } else {
+        cut_tolerance(&mesh)
+    };
+    for (i, plane) in scene.symmetry.iter().enumerate() {
+        let (a, at) = (plane.axis.index(), plane.at);
+        match cut_at_plane(&mut mesh, a, at, cut_tol) {
+            Ok(()) => symmetry.push((a, at)),
+            Err(message) => issues.push(Issue {
+                path: root.field("symmetry").index(i),
+                message: format!("body '{}': {message}", body.name),
+            }),
+        }
+    }
+    if mesh.elements.is_empty() {
+        issues.push(Issue {
+            path: path.field("mesh"),
+            message: "no element of this body lies on the modelled side of the symmetry planes"
+                .into(),
+        });
+        return None;
+    }
+    let quality = mesh.quality();
+    if quality.min_jacobian_ratio <= 0.0 {
+        issues.push(Issue {
+            path: path.field("mesh"),
+            message: format!(
+                "the generated mesh has an inverted element (Jacobian ratio {:.3})",
+                quality.min_jacobian_ratio
+            ),
+        });
+        return None;
+    }
+
+    Some((mesh, symmetry, quality))
+}
+
+/// The box of a body's nodes and the tolerance its regions select nodes with.
+struct NodeExtent {
+    lo: DVec3,
+    hi: DVec3,
+    tol: f64,
+}
+
+impl NodeExtent {
+    fn of(nodes: &[DVec3]) -> Self {
+        let (lo, hi) = nodes.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let tol = 1e-6 * (hi - lo).length();
+        Self { lo, hi, tol }
+    }
+}
+
+/// Each node's boundary condition: held normal to the symmetry planes (a deformable body),
+/// then the scene's conditions, later ones overriding earlier ones.
+fn node_constraints(
+    scene: &Scene,
+    body: &schema::SolidBody,
+    mesh: &HexMesh,
+    symmetry: &[(usize, f64)],
+    size: f64,
+    extent: &NodeExtent,
+    issues: &mut Vec<Issue>,
+) -> Vec<Constraint> {
+    let root = FieldPath::root();
+    let mut constraints = vec![Constraint::default(); mesh.nodes.len()];
+    // A rigid body's symmetry planes constrain its motion instead (below).
+    for &(axis, c0) in symmetry.iter().filter(|_| body.rigid.is_none()) {
+        for (p, con) in mesh.nodes.iter().zip(constraints.iter_mut()) {
+            if (p[axis] - c0).abs() <= 1e-9 * size {
+                con.0[axis] = Dof::Velocity(0.0);
+            }
+        }
+    }
+    for (i, bc) in scene.boundary_conditions.iter().enumerate() {
+        if bc.body != body.name {
+            continue;
+        }
+        let dofs = [to_dof(bc.x), to_dof(bc.y), to_dof(bc.z)];
+        let selected = select(&mesh.nodes, &bc.region, extent.tol);
+        for &n in &selected {
+            for (axis, dof) in constraints[n].0.iter_mut().zip(dofs) {
+                if dof != Dof::Free {
+                    *axis = dof;
+                }
+            }
+        }
+        if selected.is_empty() {
+            issues.push(Issue {
+                path: root.field("boundary_conditions").index(i).field("region"),
+                message: format!(
+                    "selects no nodes of body '{}' (its nodes span {:?} .. {:?} m)",
+                    body.name,
+                    extent.lo.to_array(),
+                    extent.hi.to_array()
+                ),
+            });
+        }
+    }
+    constraints
+}
+
+/// Each node's share of the scene's loads on this body (N).
+fn node_loads(
+    scene: &Scene,
+    body: &schema::SolidBody,
+    mesh: &HexMesh,
+    extent: &NodeExtent,
+    issues: &mut Vec<Issue>,
+) -> Vec<DVec3> {
+    let root = FieldPath::root();
+    let mut loads = vec![DVec3::ZERO; mesh.nodes.len()];
+    for (i, load) in scene.loads.iter().enumerate() {
+        if load.body != body.name {
+            continue;
+        }
+        let selected = select(&mesh.nodes, &load.region, extent.tol);
+        if selected.is_empty() {
+            issues.push(Issue {
+                path: root.field("loads").index(i).field("region"),
+                message: format!(
+                    "selects no nodes of body '{}' (its nodes span {:?} .. {:?} m)",
+                    body.name,
+                    extent.lo.to_array(),
+                    extent.hi.to_array()
+                ),
+            });
+            continue;
+        }
+        let share = DVec3::from(load.force) / selected.len() as f64;
+        for n in selected {
+            loads[n] += share;
+        }
+    }
+
+    loads
+}
+
+/// A body must start clear of the walls that act on it.
+fn check_clear_of_walls(
+    scene: &Scene,
+    body: &schema::SolidBody,
+    mesh: &HexMesh,
+    extent: &NodeExtent,
+    issues: &mut Vec<Issue>,
+) {
+    let root = FieldPath::root();
+    for (i, w) in scene.walls.iter().enumerate() {
+        if !w.bodies.is_empty() && !w.bodies.contains(&body.name) {
+            continue;
+        }
+        let (worst, _) = plane_extent(&mesh.nodes, w.point, w.normal);
+        if worst < -extent.tol {
+            issues.push(Issue {
+                path: root.field("walls").index(i).field("point"),
+                message: format!(
+                    "body '{}' starts {:.4e} m behind wall '{}'; move the body or the wall",
+                    body.name, -worst, w.name
+                ),
+            });
+        }
+    }
+}
+
+/// One solid body: its mesh (cut by the symmetry planes), boundary conditions and loads,
+/// the check that it starts clear of its walls, its rigid motion, and its node and element
+/// entities with their workspace slots. `None` (with the issues pushed) where it cannot be
+/// built.
+#[allow(clippy::too_many_arguments)]
+fn spawn_solid(
+    world: &mut World,
+    scene: &Scene,
+    b: usize,
+    body: &schema::SolidBody,
+    materials: &MaterialTable,
+    ws: &mut SolidWorkspace,
+    nodal_loads: &mut NodalLoads,
+    issues: &mut Vec<Issue>,
+) -> Option<BodyReport> {
+    let root = FieldPath::root();
+    let path = root.field("bodies").index(b);
+    let material_id = materials
+        .names
+        .iter()
+        .position(|n| *n == body.material)
+        .expect("validated") as u16;
+    let material = materials.get(material_id);
+    let density = material.reference_density();
+    let (mesh, symmetry, quality) = solid_mesh(scene, body, &path, issues)?;
+    let size = quality.max_edge_m.max(1e-300);
+    let extent = NodeExtent::of(&mesh.nodes);
+    let constraints = node_constraints(scene, body, &mesh, &symmetry, size, &extent, issues);
+    let loads = node_loads(scene, body, &mesh, &extent, issues);
+    check_clear_of_walls(scene, body, &mesh, &extent, issues);
+
+    // Entities.
+    let velocity = DVec3::from(body.velocity);
+    let motion = match &body.rigid {
+        None => None,
+        Some(rigid) => {
+            match rigid_motion(
+                &mesh,
+                density * body.mass_scaling,
+                velocity,
+                rigid,
+                &symmetry,
+            ) {
+                Ok(motion) => Some(motion),
+                Err(message) => {
+                    issues.push(Issue {
+                        path: path.field("rigid"),
+                        message,
+                    });
+                    return None;
+                }
+            }
+        }
+    };
+    // A spinning rigid body's nodes start at v + w x r.
+    let node_velocity = |p: DVec3| match &motion {
+        Some(m) => m.velocity_m_s + m.angular_velocity(m.angular_momentum).cross(p - m.centre_m),
+        None => velocity,
+    };
+    let body_mesh = BodyMesh {
+        positions: &mesh.nodes,
+        connectivity: &mesh.elements,
+    };
+    let masses: Vec<f64> = lumped_masses(&body_mesh, density)
+        .into_iter()
+        .map(|m| m * body.mass_scaling)
+        .collect();
+    let body_id = BodyId(b as u16);
+    let body_entity = world.spawn(body_id).id();
+    let node_base = ws.node_count() as u32;
+    let node_entities: Vec<Entity> = world
+        .spawn_batch(
+            mesh.nodes
+                .iter()
+                .zip(&constraints)
+                .zip(&masses)
+                .enumerate()
+                .map(|(i, ((p, c), m))| -> NodeBundle {
+                    (
+                        FeNode,
+                        NodeSlot(node_base + i as u32),
+                        body_id,
+                        Position(*p),
+                        InitialPosition(*p),
+                        Velocity(node_velocity(*p)),
+                        Mass(*m),
+                        Force::default(),
+                        *c,
+                    )
+                }),
+        )
+        .collect();
+    let element_base = ws.element_count() as u32;
+    let element_entities: Vec<Entity> = world
+        .spawn_batch(
+            mesh.elements
+                .iter()
+                .enumerate()
+                .map(|(e, conn)| -> ElementBundle {
+                    (
+                        Hex8 {
+                            nodes: conn.map(|n| node_entities[n as usize]),
+                        },
+                        ElementSlot(element_base + e as u32),
+                        body_id,
+                        MaterialId(material_id),
+                        Stress::default(),
+                        Strain::default(),
+                        HourglassForce::default(),
+                        {
+                            let v0 = hex8::volume(&mesh.corners(e));
+                            ElementState {
+                                initial_volume_m3: v0,
+                                volume_m3: v0,
+                                ..Default::default()
+                            }
+                        },
+                        MaterialState::default(),
+                    )
+                }),
+        )
+        .collect();
+    let params = ElementParams {
+        hourglass: body.hourglass,
+        bulk_viscosity: body.bulk_viscosity,
+    };
+    let (nodes, elements) = ws.add_body(
+        &body.name,
+        body_entity,
+        body_mesh,
+        &node_entities,
+        &element_entities,
+        BodyOptions {
+            material: material_id,
+            density,
+            params,
+            erosion: ErosionParams {
+                damage: body.erosion.damage,
+                inverted: body.erosion.inverted,
+                min_time_step_s: body.erosion.min_time_step,
+                min_jacobian_ratio: body.erosion.min_jacobian_ratio,
+            },
+            mass_scaling: body.mass_scaling,
+        },
+    );
+    let body_slot = ws.bodies.len() - 1;
+    for &(axis, at) in &symmetry {
+        ws.mark_symmetry_faces(body_slot, &mesh.nodes, axis, at, 1e-9 * size);
+    }
+    if let Some(motion) = motion {
+        ws.make_rigid(body_slot, motion);
+    }
+    for (i, &e) in node_entities.iter().enumerate() {
+        if loads[i] != DVec3::ZERO {
+            nodal_loads.entries.push((e, loads[i]));
+        }
+    }
+    let mass: f64 = masses.iter().sum();
+    world.entity_mut(body_entity).insert((
+        Body {
+            id: body_id,
+            name: body.name.clone(),
+            nodes: nodes.clone(),
+            elements,
+            particles: 0..0,
+        },
+        BodySummary {
+            mass_kg: mass,
+            ..Default::default()
+        },
+    ));
+    let probe = kerf_systems::materials::MaterialInput {
+        rate_of_deformation: Default::default(),
+        dt: 0.0,
+        relative_volume: 1.0,
+        relative_volume_old: 1.0,
+        density,
+        bulk_viscosity_pa: 0.0,
+    };
+    Some(BodyReport {
+        name: body.name.clone(),
+        material: body.material.clone(),
+        nodes: mesh.nodes.len(),
+        elements: mesh.elements.len(),
+        mass_kg: mass,
+        quality,
+        constrained_nodes: constraints.iter().filter(|c| !c.is_free()).count(),
+        wave_speed_m_s: material
+            .moduli(&Default::default(), &probe)
+            .wave_speed(density),
+        fluid: None,
+    })
 }
 
 fn spawn_fluid(

@@ -477,7 +477,11 @@ type ContactParticles<'w, 's> = Query<
     With<SphParticle>,
 >;
 
-/// The Contact-stage system for body-to-body and fluid-to-body contact.
+/// The Contact-stage system for body-to-body and fluid-to-body contact, as a pipeline:
+/// gather the nodes and particles by slot, refresh the contact surface, search every
+/// surface node and particle against the faces, apply the penalty and friction forces (and
+/// the reactions of the water's images across the faces), report pass-throughs, and scatter
+/// the forces back onto the components.
 #[allow(clippy::too_many_arguments)]
 pub fn body_contact(
     mut contact: ResMut<BodyContact>,
@@ -491,10 +495,8 @@ pub fn body_contact(
     mut particles: ContactParticles,
     bodies: Query<&Body>,
 ) {
-    let (dt, dt_prev) = (clock.dt_s, clock.dt_prev_s);
-    let dt_avg = 0.5 * (dt + dt_prev);
-    let params = contact.params;
-    let dt_ref = *contact.reference_dt_s.get_or_insert(dt);
+    // The penalty's reference step is the first step's, surface or not.
+    contact.reference_dt_s.get_or_insert(clock.dt_s);
     let mut names: Vec<(u16, String)> = bodies.iter().map(|b| (b.id.0, b.name.clone())).collect();
     names.sort();
     let names: Vec<String> = names.into_iter().map(|(_, n)| n).collect();
@@ -508,26 +510,8 @@ pub fn body_contact(
         p.stored_energy_j = 0.0;
     }
 
-    // Node state by slot.
-    let n = ws.node_count();
     let mut scratch = std::mem::take(&mut contact.scratch);
-    scratch.resize(n);
-    for (slot, pos, vel, mass, constraint, _) in nodes.iter() {
-        let s = slot.0 as usize;
-        scratch.x[s] = pos.0;
-        scratch.v[s] = vel.0;
-        scratch.m[s] = mass.0;
-        scratch.held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
-    }
-    // A rigid body's node moves with the whole body: the mass a contact spring meets there
-    // is the body's, so the pair's reduced mass is the other side's (the spring then
-    // oscillates at omega dt0 = sqrt(scale) on that side alone, as the rule intends).
-    for body in &ws.bodies {
-        if let Some(k) = body.rigid {
-            let m = ws.rigid[k].mass_kg;
-            scratch.m[body.nodes.start as usize..body.nodes.end as usize].fill(m);
-        }
-    }
+    gather_nodes(&mut scratch, &ws, &nodes);
     refresh_surface(
         &mut contact,
         &exterior,
@@ -536,13 +520,28 @@ pub fn body_contact(
         &solid_body,
     );
     let surface = contact.surface.take().unwrap_or_default();
-    let (faces, surface_nodes) = (&surface.faces, &surface.nodes);
-    if faces.is_empty() {
+    if surface.faces.is_empty() {
         contact.surface = Some(surface);
         contact.scratch = scratch;
         contact.water_force_n.clear();
         return;
     }
+    let particle_data = gather_particles(sph.as_deref(), &particles);
+    let (node_found, particle_found) = search_contacts(
+        &surface,
+        &scratch,
+        &particle_data,
+        sph.as_deref(),
+        clock.dt_s,
+        clock.dt_prev_s,
+    );
+
+    let mut water_force = std::mem::take(&mut contact.water_force_n);
+    water_force.clear();
+    if sph.is_some() {
+        water_force.resize(scratch.x.len(), DVec3::ZERO);
+    }
+    let mut particle_acc: Vec<DVec3> = vec![DVec3::ZERO; particle_data.len()];
     let NodeScratch {
         x,
         v,
@@ -550,24 +549,81 @@ pub fn body_contact(
         force: node_force,
         ..
     } = &mut scratch;
-    let (x, v, m) = (&*x, &*v, &*m);
     node_force.fill(DVec3::ZERO);
-    let mut water_force = std::mem::take(&mut contact.water_force_n);
-    water_force.clear();
-    if sph.is_some() {
-        water_force.resize(x.len(), DVec3::ZERO);
+    let mut forces = ContactForces {
+        node: node_force,
+        particle_acc: &mut particle_acc,
+        water: &mut water_force,
+    };
+    let mut report = PairReport {
+        clock: &clock,
+        events: &mut events,
+        names: &names,
+    };
+    let pass_throughs = apply_contacts(
+        &mut contact,
+        &mut report,
+        &surface,
+        (x, v, m),
+        &particle_data,
+        node_found.iter().chain(&particle_found),
+        &mut forces,
+    );
+    if let Some(s) = sph.as_deref() {
+        apply_image_reactions(&mut contact, &mut report, s, &mut forces);
     }
-    let face_size: Vec<f64> = faces
-        .iter()
-        .map(|f| {
-            let c = f.nodes.map(|i| x[i as usize]);
-            (c[2] - c[0]).length().max((c[3] - c[1]).length())
-        })
-        .collect();
-    let node_depth = |f: usize| 0.5 * face_size[f];
+    report_pass_throughs(&mut report, pass_throughs);
 
-    // Slaves: the FE bodies' surface nodes (each once), and the particles.
-    let particle_data: Vec<(u32, DVec3, DVec3, f64, u16, f64)> = match sph.as_deref() {
+    scatter_forces(
+        &mut ws,
+        &mut nodes,
+        node_force,
+        &mut particles,
+        &particle_data,
+        &particle_acc,
+    );
+    for p in contact.pairs.iter_mut().filter(|p| p.contacts > 0) {
+        p.last_contact_s = Some(clock.time_s);
+        p.peak_normal_force_n = p.peak_normal_force_n.max(p.normal_force_n);
+    }
+    timings.counts.contact_points += (surface.nodes.len() + particle_data.len()) as u64;
+    contact.surface = Some(surface);
+    contact.scratch = scratch;
+    contact.water_force_n = water_force;
+    timings.counts.contacts += contact.pairs.iter().map(|p| p.contacts as u64).sum::<u64>();
+}
+
+/// A particle as contact sees it: slot, position (m), velocity (m/s), mass (kg), body id
+/// and lattice spacing (m).
+type ContactParticle = (u32, DVec3, DVec3, f64, u16, f64);
+
+/// The node state by slot: positions, velocities, masses and held degrees of freedom. A
+/// rigid body's node moves with the whole body: the mass a contact spring meets there is
+/// the body's, so the pair's reduced mass is the other side's (the spring then oscillates
+/// at omega dt0 = sqrt(scale) on that side alone, as the rule intends).
+fn gather_nodes(scratch: &mut NodeScratch, ws: &SolidWorkspace, nodes: &ContactNodes) {
+    scratch.resize(ws.node_count());
+    for (slot, pos, vel, mass, constraint, _) in nodes.iter() {
+        let s = slot.0 as usize;
+        scratch.x[s] = pos.0;
+        scratch.v[s] = vel.0;
+        scratch.m[s] = mass.0;
+        scratch.held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+    }
+    for body in &ws.bodies {
+        if let Some(k) = body.rigid {
+            let m = ws.rigid[k].mass_kg;
+            scratch.m[body.nodes.start as usize..body.nodes.end as usize].fill(m);
+        }
+    }
+}
+
+/// The particles in slot order (none without SPH).
+fn gather_particles(
+    sph: Option<&SphWorkspace>,
+    particles: &ContactParticles,
+) -> Vec<ContactParticle> {
+    match sph {
         Some(s) => {
             let mut p: Vec<_> = particles
                 .iter()
@@ -580,7 +636,29 @@ pub fn body_contact(
             p
         }
         None => Vec::new(),
-    };
+    }
+}
+
+/// Searches every surface node and then every particle against the faces (in parallel,
+/// each writing its own result): what each one hit, or that it passed through.
+fn search_contacts(
+    surface: &CachedSurface,
+    scratch: &NodeScratch,
+    particle_data: &[ContactParticle],
+    sph: Option<&SphWorkspace>,
+    dt: f64,
+    dt_prev: f64,
+) -> (Vec<Found>, Vec<Found>) {
+    let (faces, surface_nodes) = (&surface.faces, &surface.nodes);
+    let (x, v) = (&scratch.x, &scratch.v);
+    let face_size: Vec<f64> = faces
+        .iter()
+        .map(|f| {
+            let c = f.nodes.map(|i| x[i as usize]);
+            (c[2] - c[0]).length().max((c[3] - c[1]).length())
+        })
+        .collect();
+    let node_depth = |f: usize| 0.5 * face_size[f];
     let max_speed = surface_nodes
         .iter()
         .map(|(i, _)| v[*i as usize].length())
@@ -589,7 +667,7 @@ pub fn body_contact(
     let particle_depth = particle_data.iter().map(|p| p.5).fold(0.0, f64::max);
     // With the fluid imaged across the faces, the penalty only catches particles that get
     // behind a face; without images a particle meets a face at half its spacing.
-    let particle_offset = if sph.as_deref().is_some_and(|s| !s.fe_faces.is_empty()) {
+    let particle_offset = if sph.is_some_and(|s| !s.fe_faces.is_empty()) {
         0.0
     } else {
         0.5
@@ -635,10 +713,46 @@ pub fn body_contact(
             )
         })
         .collect();
+    (node_found, particle_found)
+}
 
-    // Forces, applied in slave order (deterministic for any thread count).
-    let mut particle_acc: Vec<DVec3> = vec![DVec3::ZERO; particle_data.len()];
-    let mut pass_through_events = Vec::new();
+/// Where the contact forces of a step go, by slot: FE nodes (N), particles (m/s^2), and
+/// the water's share of the nodes' force (N).
+struct ContactForces<'a> {
+    node: &'a mut [DVec3],
+    particle_acc: &'a mut [DVec3],
+    water: &'a mut Vec<DVec3>,
+}
+
+/// What the pair bookkeeping needs to name bodies and log first touches.
+struct PairReport<'a> {
+    clock: &'a SimClock,
+    events: &'a mut EventLog,
+    names: &'a [String],
+}
+
+/// A slave that passed through a face this step: its body, the face's body, where, how deep.
+type PassThrough = (BodyId, BodyId, DVec3, f64);
+
+/// The penalty (with viscous damping) and friction force of every contact found, applied in
+/// slave order (deterministic for any thread count) to the slave and, by the closest
+/// point's weights, to the face's nodes; the pairs' sums. Returns the first pass-through of
+/// each pair this step.
+fn apply_contacts<'f>(
+    contact: &mut BodyContact,
+    report: &mut PairReport,
+    surface: &CachedSurface,
+    (x, v, m): (&[DVec3], &[DVec3], &[f64]),
+    particle_data: &[ContactParticle],
+    found: impl Iterator<Item = &'f Found>,
+    forces: &mut ContactForces,
+) -> Vec<PassThrough> {
+    let (faces, surface_nodes) = (&surface.faces, &surface.nodes);
+    let params = contact.params;
+    let dt_avg = 0.5 * (report.clock.dt_s + report.clock.dt_prev_s);
+    let dt_ref = contact.reference_dt_s.unwrap_or(report.clock.dt_s);
+    let names = report.names;
+    let mut pass_throughs = Vec::new();
     let slaves = surface_nodes
         .iter()
         .map(|&(i, body)| {
@@ -656,15 +770,15 @@ pub fn body_contact(
                 .enumerate()
                 .map(|(k, p)| (Slave::Particle(k), BodyId(p.4), p.1, p.2, p.3)),
         );
-    for ((slave, body, p, vs, ms), found) in slaves.zip(node_found.iter().chain(&particle_found)) {
+    for ((slave, body, p, vs, ms), found) in slaves.zip(found) {
         match *found {
             Found::None => {}
             Found::PassedThrough { face, depth } => {
                 let master = BodyId(faces[face as usize].body);
-                let pair = contact.pair(body, master, &names);
+                let pair = contact.pair(body, master, names);
                 pair.pass_throughs += 1;
                 if pair.pass_throughs == 1 {
-                    pass_through_events.push((body, master, p, depth));
+                    pass_throughs.push((body, master, p, depth));
                 }
             }
             Found::Contact(hit) => {
@@ -689,60 +803,72 @@ pub fn body_contact(
                     f += f_t;
                 }
                 match slave {
-                    Slave::Node(i) => node_force[i as usize] += f,
-                    Slave::Particle(k) => particle_acc[k] += f / ms,
+                    Slave::Node(i) => forces.node[i as usize] += f,
+                    Slave::Particle(k) => forces.particle_acc[k] += f / ms,
                 }
-                for c in 0..4 {
-                    node_force[face.nodes[c] as usize] -= w[c] * f;
+                for (&n, w) in face.nodes.iter().zip(w) {
+                    forces.node[n as usize] -= w * f;
                 }
                 if !is_node {
-                    for c in 0..4 {
-                        water_force[face.nodes[c] as usize] -= w[c] * f;
+                    for (&n, w) in face.nodes.iter().zip(w) {
+                        forces.water[n as usize] -= w * f;
                     }
                 }
                 let master = BodyId(face.body);
-                let pair = contact.pair(body, master, &names);
+                let pair = contact.pair(body, master, names);
                 pair.force_on_first_n += if body == pair.first { f } else { -f };
                 pair.normal_force_n += f_n;
                 pair.friction_force_n += f_t.length();
                 pair.contacts += 1;
                 pair.max_penetration_m = pair.max_penetration_m.max(hit.depth);
                 pair.stored_energy_j += 0.5 * k * hit.depth * hit.depth;
-                pair.touch(&clock, hit.closest.point, &mut events);
+                pair.touch(report.clock, hit.closest.point, report.events);
             }
         }
     }
-    // The fluid's images across FE faces push on the faces: the reverse of their force on
-    // the fluid, spread on the face nodes with the closest point's weights.
-    if let Some(s) = sph.as_deref() {
-        for (g, f) in s.fe_ghosts.iter().zip(&s.fe_ghost_force_n) {
-            let Some(face) = s.fe_faces.get(g.face as usize) else {
-                continue;
-            };
-            let on_face = -(g.reaction_map * *f);
-            for c in 0..4 {
-                node_force[face.nodes[c] as usize] += g.weights[c] * on_face;
-                water_force[face.nodes[c] as usize] += g.weights[c] * on_face;
-            }
-            let fluid_body = s.fluid_of_slot(g.source as usize).body;
-            let pair = contact.pair(fluid_body, BodyId(face.body), &names);
-            let on_fluid = -on_face;
-            pair.force_on_first_n += if fluid_body == pair.first {
-                on_fluid
-            } else {
-                on_face
-            };
-            pair.normal_force_n += on_face.length();
-            pair.contacts += 1;
-            let point = (0..4).map(|c| g.weights[c] * face.x[c]).sum::<DVec3>();
-            pair.touch(&clock, point, &mut events);
+    pass_throughs
+}
+
+/// The fluid's images across FE faces push on the faces: the reverse of their force on the
+/// fluid, spread on the face nodes with the closest point's weights.
+fn apply_image_reactions(
+    contact: &mut BodyContact,
+    report: &mut PairReport,
+    s: &SphWorkspace,
+    forces: &mut ContactForces,
+) {
+    for (g, f) in s.fe_ghosts.iter().zip(&s.fe_ghost_force_n) {
+        let Some(face) = s.fe_faces.get(g.face as usize) else {
+            continue;
+        };
+        let on_face = -(g.reaction_map * *f);
+        for c in 0..4 {
+            forces.node[face.nodes[c] as usize] += g.weights[c] * on_face;
+            forces.water[face.nodes[c] as usize] += g.weights[c] * on_face;
         }
+        let fluid_body = s.fluid_of_slot(g.source as usize).body;
+        let pair = contact.pair(fluid_body, BodyId(face.body), report.names);
+        let on_fluid = -on_face;
+        pair.force_on_first_n += if fluid_body == pair.first {
+            on_fluid
+        } else {
+            on_face
+        };
+        pair.normal_force_n += on_face.length();
+        pair.contacts += 1;
+        let point = (0..4).map(|c| g.weights[c] * face.x[c]).sum::<DVec3>();
+        pair.touch(report.clock, point, report.events);
     }
-    for (slave_body, master, p, depth) in pass_through_events {
+}
+
+/// A warning per pair whose slave passed through a face this step.
+fn report_pass_throughs(report: &mut PairReport, pass_throughs: Vec<PassThrough>) {
+    let names = report.names;
+    for (slave_body, master, p, depth) in pass_throughs {
         let name = |b: BodyId| names.get(b.0 as usize).cloned().unwrap_or_default();
-        events.push(
+        report.events.push(
             SimEvent::new(
-                &clock,
+                report.clock,
                 "contact_pass_through_warning",
                 format!(
                     "a surface point of '{}' passed through the surface of '{}' this step ({:.3e} m deep at ({:.4e}, {:.4e}, {:.4e}) m): \
@@ -760,7 +886,18 @@ pub fn body_contact(
             .value(depth),
         );
     }
+}
 
+/// Adds the contact forces to the nodes' [`Force`] (and the workspace's contact force) and
+/// the particles' accelerations.
+fn scatter_forces(
+    ws: &mut SolidWorkspace,
+    nodes: &mut ContactNodes,
+    node_force: &[DVec3],
+    particles: &mut ContactParticles,
+    particle_data: &[ContactParticle],
+    particle_acc: &[DVec3],
+) {
     for (slot, _, _, _, _, mut force) in nodes.iter_mut() {
         let s = slot.0 as usize;
         let f = node_force[s];
@@ -784,15 +921,6 @@ pub fn body_contact(
             }
         }
     }
-    for p in contact.pairs.iter_mut().filter(|p| p.contacts > 0) {
-        p.last_contact_s = Some(clock.time_s);
-        p.peak_normal_force_n = p.peak_normal_force_n.max(p.normal_force_n);
-    }
-    timings.counts.contact_points += (surface_nodes.len() + particle_data.len()) as u64;
-    contact.surface = Some(surface);
-    contact.scratch = scratch;
-    contact.water_force_n = water_force;
-    timings.counts.contacts += contact.pairs.iter().map(|p| p.contacts as u64).sum::<u64>();
 }
 
 /// Whether the quad lies in a coordinate plane with all four nodes held along its normal.

@@ -25,10 +25,15 @@ use crate::resources::*;
 use crate::solid::SolidWorkspace;
 use crate::{Method, StagePart};
 
-/// How a wall enforces non-penetration.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How a wall enforces non-penetration; also a scene wall's `method`.
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
 pub enum WallMethod {
+    /// The default: the wall stops the nodes that would cross it (their normal velocity
+    /// and the force into it removed).
+    #[default]
     Kinematic,
+    /// A penalty spring `k = scale m / dt^2` on the nodes past it (0 < scale < 4).
     Penalty { scale: f64 },
 }
 

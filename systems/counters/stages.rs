@@ -11,7 +11,9 @@ use crate::SimSet;
 /// time itself ([`crate::stages`]): a system only adds to [`StageCounts`].
 #[derive(Resource, Clone, Copy, Debug, Default)]
 pub struct StageTimings {
+    /// Seconds per stage, by [`SimSet::index`].
     pub seconds: [f64; SimSet::COUNT],
+    /// The FE stages' work this step.
     pub counts: StageCounts,
     /// When the step began (set before the first stage): the whole step's wall time,
     /// schedule and user systems included, is measured from here.
@@ -30,6 +32,7 @@ pub struct StageCounts {
     /// Contact: points searched for contact (FE surface nodes and particles), and those
     /// found in contact.
     pub contact_points: u64,
+    /// Contacts found (slaves against faces, and water images on faces).
     pub contacts: u64,
 }
 

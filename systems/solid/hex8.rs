@@ -277,8 +277,8 @@ pub fn jacobian_ratio(x: &[DVec3; 8]) -> f64 {
     if max > 0.0 { min / max } else { min.min(0.0) }
 }
 
-/// Hourglass control form (FB81 section 5).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// Hourglass control form (FB81 section 5). Also a scene's `hourglass.form`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
 pub enum HourglassForm {
     /// No hourglass resistance: shows the zero-energy modes (for tests and comparisons).
     Off,
@@ -291,8 +291,10 @@ pub enum HourglassForm {
     Stiffness,
 }
 
-/// Hourglass control of a body.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Hourglass control of a body; also a scene body's `hourglass` (a field left out takes
+/// its default).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HourglassControl {
     pub form: HourglassForm,
     /// Dimensionless coefficient kappa (default 0.1).
@@ -309,8 +311,10 @@ impl Default for HourglassControl {
 }
 
 /// Bulk viscosity coefficients of the linear and quadratic terms, both active in compression
-/// only (defaults 0.06 and 1.2, as Abaqus/Explicit).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// only (defaults 0.06 and 1.2, as Abaqus/Explicit); also a scene body's `bulk_viscosity`
+/// (a field left out takes its default).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct BulkViscosity {
     pub linear: f64,
     pub quadratic: f64,

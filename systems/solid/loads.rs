@@ -15,6 +15,7 @@ use crate::{Method, StagePart};
 /// Constant external forces on nodes (N).
 #[derive(Resource, Clone, Debug, Default)]
 pub struct NodalLoads {
+    /// Each loaded node and its force (N).
     pub entries: Vec<(Entity, DVec3)>,
 }
 
