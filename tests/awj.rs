@@ -169,11 +169,11 @@ fn the_sensitivity_study_sets_one_assumption_at_a_time() {
     assert_eq!(study.cases.len(), 18);
     let damage = |id: &str| {
         let case = &study.cases.iter().find(|c| c.id == id).unwrap().case;
-        let Material::JohnsonCook { damage, .. } = &case.materials[&case.workpiece.material] else {
+        let Material::JohnsonCook(m) = &case.materials[&case.workpiece.material] else {
             panic!("not Johnson-Cook")
         };
         (
-            damage.unwrap(),
+            m.damage.unwrap(),
             case.contact,
             case.resolution_scale,
             case.jet.is_some(),

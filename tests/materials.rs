@@ -4,7 +4,7 @@
 use kerf::record::foxglove::Columns;
 use kerf::record::reader::RunFile;
 use kerf::scene::SceneFile;
-use kerf::scene::schema::{Eos, Material, Mesh};
+use kerf::scene::schema::{Material, Mesh};
 
 use crate::common::*;
 
@@ -23,28 +23,16 @@ struct JcConstants {
 
 fn johnson_cook(scene: &SceneFile) -> JcConstants {
     match scene.scene.materials.values().next().unwrap() {
-        Material::JohnsonCook {
-            density,
-            yield_stress,
-            hardening,
-            hardening_exponent,
-            strain_rate_coefficient,
-            reference_strain_rate,
-            eos: Eos::MieGruneisen {
-                sound_speed, slope, ..
-            },
-            damage,
-            ..
-        } => JcConstants {
-            density: *density,
-            a: *yield_stress,
-            b: *hardening,
-            n: *hardening_exponent,
-            c: *strain_rate_coefficient,
-            rate0: *reference_strain_rate,
-            c0: *sound_speed,
-            s: *slope,
-            damage: *damage,
+        Material::JohnsonCook(m) => JcConstants {
+            density: m.density_kg_m3,
+            a: m.yield_stress_pa,
+            b: m.hardening_pa,
+            n: m.hardening_exponent,
+            c: m.strain_rate_coefficient,
+            rate0: m.reference_strain_rate,
+            c0: m.eos.c0_m_s,
+            s: m.eos.s,
+            damage: m.damage,
         },
         other => panic!("not a Johnson-Cook material: {other:?}"),
     }

@@ -388,12 +388,18 @@ fn every_channel_parses_as_foxglove_does() {
                 .map(|e| format!("{} at {}", e, e.instance_path))
                 .collect();
             assert!(errors.is_empty(), "{}: {errors:#?}", m.channel.topic);
-            if m.channel.topic == "/stats" {
-                // Every field of /stats is declared in its schema (the schema is written
-                // by hand beside the record's struct: this catches one that lags).
+            if ["/stats", "/events", "/results"].contains(&m.channel.topic.as_str()) {
+                // Every field of kerf's records is declared in its schema (derived from
+                // the record's struct, so one added there reaches it).
                 let mut missing = Vec::new();
-                undeclared(parsed, &value, "/stats", &mut missing);
-                assert!(missing.is_empty(), "undeclared in kerf.Stats: {missing:?}");
+                undeclared(parsed, &value, &m.channel.topic, &mut missing);
+                assert!(
+                    missing.is_empty(),
+                    "undeclared in {}: {missing:?}",
+                    schema_name(&m)
+                );
+            }
+            if m.channel.topic == "/stats" {
                 // The validator does check: a time that is not a number is refused.
                 let mut bad = value.clone();
                 bad["time_s"] = serde_json::json!("late");
@@ -541,4 +547,12 @@ fn the_foxglove_layout_fits_an_awj_recording_and_every_step_has_its_own_log_time
     // kerf's reader gives snapshots their simulated time back.
     let p = run.particle_snapshots.first().expect("particles recorded");
     assert!(p.time_s < 1e-6, "{} s", p.time_s);
+}
+
+/// The schema name of a message's channel.
+fn schema_name(m: &mcap::Message) -> String {
+    m.channel
+        .schema
+        .as_ref()
+        .map_or_else(String::new, |s| s.name.clone())
 }

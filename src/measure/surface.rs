@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use super::crater::TopSurface;
 
 /// The crater from the interpolated surface (m, m^3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SurfaceCrater {
     /// Cavity below the original top plane within `radius_m` of the impact point (m^3).
     pub displaced_volume_m3: f64,

@@ -21,7 +21,7 @@ mod lenient {
 }
 
 /// `/stats`, one per `stats_every` steps (schema `kerf.Stats`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct StatsRecord {
     pub step: u64,
     /// Time at the end of the step (s).
@@ -84,7 +84,7 @@ pub struct StatsRecord {
     pub wall_time_s: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BodyStats {
     pub name: String,
     #[serde(deserialize_with = "lenient::number")]
@@ -118,7 +118,7 @@ pub struct BodyStats {
 }
 
 /// SPH figures of one fluid body in `/stats`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FluidStats {
     pub name: String,
     pub particles: u64,
@@ -153,7 +153,7 @@ pub struct FluidStats {
     pub front_m: Option<f64>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WallStats {
     pub name: String,
     /// Total force of the wall on the nodes (N).
@@ -176,7 +176,7 @@ pub struct WallStats {
 /// `pressure_pa[k]`, the normal force of the wall's images on the fluid there over the
 /// bin's area. Only bins that carry force are listed; the lists are parallel (flat, for
 /// Foxglove).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WallPressureRecord {
     pub bin_m: f64,
     pub origin_m: [f64; 3],
@@ -188,7 +188,7 @@ pub struct WallPressureRecord {
 }
 
 /// Contact between two bodies in one step.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ContactStats {
     pub first: String,
     pub second: String,
@@ -212,7 +212,7 @@ pub struct ContactStats {
 }
 
 /// `/events` (schema `kerf.Event`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct EventRecord {
     pub step: u64,
     #[serde(deserialize_with = "lenient::number")]
@@ -295,7 +295,7 @@ mod flat {
 }
 
 /// `/results`, once at the end of a run (schema `kerf.Results`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ResultsRecord {
     pub scene: String,
     /// The git commit of the build that made these results ([`crate::KERF_COMMIT`]; empty
@@ -349,28 +349,38 @@ pub struct ResultsRecord {
 
 /// A projectile's impact on a target and the crater (see `docs/study.md`). Optional fields
 /// are absent when the event did not happen (no contact, no rebound).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ImpactResult {
     pub projectile: String,
     pub target: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_time_s: Option<f64>,
     /// Velocity at the end of the last step before first contact (m/s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_velocity_m_s: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_speed_m_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_kinetic_energy_j: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_point_m: Option<[f64; 3]>,
     /// Where the straight initial path meets the target's top face.
     pub predicted_point_m: [f64; 3],
     /// Distance in the top plane between the impact point and the predicted point (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub impact_shift_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rebound_time_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rebound_velocity_m_s: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rebound_kinetic_energy_j: Option<f64>,
     /// Which rule took the rebound (absent without a rebound, and in records of older
     /// builds, whose rebounds were all `LeftContact`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rebound_rule: Option<ReboundRule>,
     /// When the kinetic energy settled after contact (the stop rule's other ending).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settled_time_s: Option<f64>,
     pub final_velocity_m_s: [f64; 3],
     pub final_kinetic_energy_j: f64,
@@ -378,7 +388,7 @@ pub struct ImpactResult {
     /// Initial volume of the target's deleted elements (m^3).
     pub eroded_volume_m3: f64,
     /// The target's deleted elements by cause (absent in records of older builds).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eroded_by_cause: Option<ErodedByCause>,
     pub crater_depth_m: f64,
     /// Crater width along x (the section through the impact point) and along z (m).
@@ -388,14 +398,14 @@ pub struct ImpactResult {
     pub crater_profile_m: Vec<[f64; 2]>,
     /// The crater from the interpolated deformed surface: displaced volume, pile-up, depth
     /// and widths (absent in records of older builds).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub surface: Option<SurfaceCrater>,
 }
 
 /// How a rebound was recognised. Whichever rule ends the run, a projectile moving away
 /// from the target (+y) at the end has rebounded (issue 19: the settled rule used to end
 /// runs before the rebound rule could fire, leaving the rebound empty).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ReboundRule {
     /// Out of contact with the target for the rebound delay, moving away: the `rebound`
@@ -449,7 +459,7 @@ impl ImpactResult {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct BodyResult {
     pub name: String,
     #[serde(deserialize_with = "lenient::number")]
@@ -479,19 +489,22 @@ pub struct BodyResult {
     pub eroded_by_cause: ErodedByCause,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WallResult {
     pub name: String,
     pub body: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub first_contact_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_end_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_duration_s: Option<f64>,
     #[serde(deserialize_with = "lenient::number")]
     pub peak_normal_force_n: f64,
 }
 
 /// Contact between two bodies over the run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ContactResult {
     pub first: String,
     pub second: String,
@@ -499,25 +512,28 @@ pub struct ContactResult {
     pub first_contact_s: f64,
     #[serde(deserialize_with = "lenient::vec3")]
     pub first_contact_point_m: [f64; 3],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub last_contact_s: Option<f64>,
     #[serde(deserialize_with = "lenient::number")]
     pub peak_normal_force_n: f64,
     pub pass_throughs: u64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct FailureRecord {
     pub kind: String,
     pub step: u64,
     #[serde(deserialize_with = "lenient::number")]
     pub time_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub entity: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<String>,
     pub message: String,
 }
 
 /// The MCAP metadata record named "kerf", written first.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct RunMetadata {
     pub kerf_version: String,
     /// The git commit of the build ([`crate::KERF_COMMIT`]; empty in older recordings).

@@ -2,11 +2,16 @@
 //! are Foxglove's well-known types, so Foxglove renders those channels in its 3D panel; the
 //! `kerf.*` ones are plotted and tabulated as plain JSON.
 //!
-//! Written within what Foxglove's schema parser takes: one `type` per field (no `null`
-//! unions: an absent value is left out of the message), every array with its `items`, no
-//! arrays of arrays (meshes are written flat). Numbers that are not finite (an infinite
-//! stable step when nothing limits it) are written as JSON `null`, which JSON itself
-//! requires; Foxglove plots them as gaps. Test `every_channel_parses_as_foxglove_does`.
+//! The schemas of kerf's own records (`/stats`, `/events`, `/results`) are derived from the
+//! structs serde writes them with ([`schemars`]), so a field added to a record reaches its
+//! schema; the Foxglove ones (point clouds, scene updates) and the flat mesh are written
+//! here.
+//!
+//! Either way within what Foxglove's schema parser takes ([`foxglove_form`]): one `type` per
+//! field (no `null` unions: an absent value is left out of the message), every array with
+//! its `items`, no arrays of arrays (meshes are written flat). Numbers that are not finite
+//! (an infinite stable step when nothing limits it) are written as JSON `null`, which JSON
+//! itself requires; Foxglove plots them as gaps. Test `every_channel_parses_as_foxglove_does`.
 
 pub const STATS_NAME: &str = "kerf.Stats";
 pub const EVENT_NAME: &str = "kerf.Event";
@@ -19,11 +24,6 @@ const NUMBER: &str = r#"{"type":"number"}"#;
 const INTEGER: &str = r#"{"type":"integer"}"#;
 const STRING: &str = r#"{"type":"string"}"#;
 
-/// An object of which only the name is declared (the rest is read by `kerf play --json`).
-fn named(title: &str) -> String {
-    object(title, &[("name", STRING.into())])
-}
-
 fn object(title: &str, props: &[(&str, String)]) -> String {
     let body: Vec<String> = props.iter().map(|(k, v)| format!("\"{k}\":{v}")).collect();
     format!(
@@ -34,150 +34,6 @@ fn object(title: &str, props: &[(&str, String)]) -> String {
 
 fn array(items: &str) -> String {
     format!(r#"{{"type":"array","items":{items}}}"#)
-}
-
-fn vec3() -> String {
-    array(NUMBER)
-}
-
-pub fn stats() -> String {
-    let body = object(
-        "body",
-        &[
-            ("name", r#"{"type":"string"}"#.into()),
-            ("kinetic_energy_j", NUMBER.into()),
-            ("internal_energy_j", NUMBER.into()),
-            ("hourglass_energy_j", NUMBER.into()),
-            ("hourglass_mode_energy_j", NUMBER.into()),
-            ("hourglass_ratio", NUMBER.into()),
-            ("velocity_m_s", vec3()),
-            ("max_speed_m_s", NUMBER.into()),
-            ("min_time_step_s", NUMBER.into()),
-            ("plastic_work_j", NUMBER.into()),
-            ("eroded_elements", r#"{"type":"integer"}"#.into()),
-            ("eroded_volume_m3", NUMBER.into()),
-            ("angular_momentum_kg_m2_s", vec3()),
-        ],
-    );
-    let wall = object(
-        "wall",
-        &[
-            ("name", r#"{"type":"string"}"#.into()),
-            ("force_n", vec3()),
-            ("normal_force_n", NUMBER.into()),
-            ("nodes_in_contact", r#"{"type":"integer"}"#.into()),
-            ("max_penetration_m", NUMBER.into()),
-            (
-                "pressure",
-                object(
-                    "wall_pressure",
-                    &[
-                        ("bin_m", NUMBER.into()),
-                        ("origin_m", vec3()),
-                        ("u_axis", vec3()),
-                        ("v_axis", vec3()),
-                        ("i", array(INTEGER)),
-                        ("j", array(INTEGER)),
-                        ("pressure_pa", array(NUMBER)),
-                    ],
-                ),
-            ),
-        ],
-    );
-    let mut props: Vec<(&str, String)> = vec![
-        ("step", r#"{"type":"integer"}"#.into()),
-        ("dt_limited_by", r#"{"type":"string"}"#.into()),
-    ];
-    for k in [
-        "time_s",
-        "dt_s",
-        "stable_dt_s",
-        "kinetic_energy_j",
-        "internal_energy_j",
-        "hourglass_energy_j",
-        "hourglass_mode_energy_j",
-        "contact_energy_j",
-        "plastic_work_j",
-        "eroded_energy_j",
-        "external_work_j",
-        "total_energy_j",
-        "energy_balance_error",
-        "max_speed_m_s",
-        "wall_time_s",
-        "step_wall_s",
-    ] {
-        props.push((k, NUMBER.into()));
-    }
-    props.push((
-        "counts",
-        object(
-            "counts",
-            &[
-                "elements_updated",
-                "points_integrated",
-                "contact_points",
-                "contacts",
-            ]
-            .map(|k| (k, r#"{"type":"integer"}"#.into())),
-        ),
-    ));
-    let fluid = object(
-        "fluid",
-        &[
-            ("name", STRING.into()),
-            ("particles", INTEGER.into()),
-            ("kinetic_energy_j", NUMBER.into()),
-            ("compression_energy_j", NUMBER.into()),
-            ("dissipated_energy_j", NUMBER.into()),
-            ("max_density_error", NUMBER.into()),
-            ("max_pressure_pa", NUMBER.into()),
-            ("min_pressure_pa", NUMBER.into()),
-            ("neighbours_min", INTEGER.into()),
-            ("neighbours_mean", NUMBER.into()),
-            ("neighbours_max", INTEGER.into()),
-            ("clumped_fraction", NUMBER.into()),
-            ("wall_reflections", INTEGER.into()),
-            ("pair_interactions", INTEGER.into()),
-            ("ghosts", INTEGER.into()),
-            ("front_m", NUMBER.into()),
-        ],
-    );
-    let contact = object(
-        "contact",
-        &[
-            ("first", STRING.into()),
-            ("second", STRING.into()),
-            ("force_on_first_n", vec3()),
-            ("normal_force_n", NUMBER.into()),
-            ("friction_force_n", NUMBER.into()),
-            ("contacts", INTEGER.into()),
-            ("max_penetration_m", NUMBER.into()),
-            ("stored_energy_j", NUMBER.into()),
-            ("pass_throughs", INTEGER.into()),
-        ],
-    );
-    props.push(("bodies", array(&body)));
-    props.push(("walls", array(&wall)));
-    props.push(("fluids", array(&fluid)));
-    props.push(("contacts", array(&contact)));
-    props.push(("stage_time_s", array(NUMBER)));
-    object(STATS_NAME, &props)
-}
-
-pub fn event() -> String {
-    object(
-        EVENT_NAME,
-        &[
-            ("step", r#"{"type":"integer"}"#.into()),
-            ("time_s", NUMBER.into()),
-            ("kind", r#"{"type":"string"}"#.into()),
-            ("message", r#"{"type":"string"}"#.into()),
-            ("body", r#"{"type":"string"}"#.into()),
-            ("entity", r#"{"type":"integer"}"#.into()),
-            ("position_m", vec3()),
-            ("value", NUMBER.into()),
-        ],
-    )
 }
 
 pub fn mesh() -> String {
@@ -193,55 +49,111 @@ pub fn mesh() -> String {
     )
 }
 
+/// `/stats` (schema `kerf.Stats`), from [`super::messages::StatsRecord`].
+pub fn stats() -> String {
+    derived::<super::messages::StatsRecord>(STATS_NAME)
+}
+
+/// `/events` (schema `kerf.Event`), from [`super::messages::EventRecord`].
+pub fn event() -> String {
+    derived::<super::messages::EventRecord>(EVENT_NAME)
+}
+
+/// `/results` (schema `kerf.Results`), from [`super::messages::ResultsRecord`].
 pub fn results() -> String {
-    // Nested records are described loosely: `kerf play --json` is their reader.
-    object(
-        RESULTS_NAME,
-        &[
-            ("scene", r#"{"type":"string"}"#.into()),
-            ("kerf_commit", r#"{"type":"string"}"#.into()),
-            ("kerf_physics", r#"{"type":"string"}"#.into()),
-            ("model", r#"{"type":"string"}"#.into()),
-            ("status", r#"{"type":"string"}"#.into()),
-            ("reason", r#"{"type":"string"}"#.into()),
-            ("steps", r#"{"type":"integer"}"#.into()),
-            ("end_time_s", NUMBER.into()),
-            ("wall_time_s", NUMBER.into()),
-            ("bodies", array(&named("body"))),
-            ("walls", array(&named("wall"))),
-            (
-                "contacts",
-                array(&object(
-                    "contact",
-                    &[("first", STRING.into()), ("second", STRING.into())],
-                )),
-            ),
-            ("warnings", array(STRING)),
-            // Absent unless the run failed, and the impact unless the scene measures one.
-            (
-                "failure",
-                object(
-                    "failure",
-                    &[
-                        ("kind", STRING.into()),
-                        ("step", INTEGER.into()),
-                        ("message", STRING.into()),
-                    ],
-                ),
-            ),
-            (
-                "impact",
-                object(
-                    "impact",
-                    &[
-                        ("projectile", STRING.into()),
-                        ("target", STRING.into()),
-                        ("eroded_volume_m3", NUMBER.into()),
-                    ],
-                ),
-            ),
-        ],
-    )
+    derived::<super::messages::ResultsRecord>(RESULTS_NAME)
+}
+
+/// The JSON Schema of `T` as serde writes it, every sub-schema inlined, in Foxglove's form.
+fn derived<T: schemars::JsonSchema>(title: &str) -> String {
+    let mut settings = schemars::generate::SchemaSettings::draft2020_12();
+    settings.inline_subschemas = true;
+    let schema = settings.into_generator().into_root_schema_for::<T>();
+    let mut value = serde_json::to_value(&schema).expect("a schema is JSON");
+    foxglove_form(&mut value);
+    if let Some(map) = value.as_object_mut() {
+        map.insert("title".into(), title.into());
+    }
+    serde_json::to_string(&value).expect("a schema is JSON")
+}
+
+/// Rewrites a derived schema within what Foxglove's parser takes: an `Option`'s `[T, "null"]`
+/// becomes `T` (an absent value is left out or written `null`); `required`, formats and
+/// bounds go (the reader is lenient where the writer is strict); a field Foxglove cannot
+/// take (an array of arrays, a map, a value of several shapes) is left undeclared, as
+/// Foxglove leaves undeclared fields: `kerf play --json` reads those.
+pub fn foxglove_form(schema: &mut serde_json::Value) {
+    use serde_json::Value;
+    let Some(map) = schema.as_object_mut() else {
+        return;
+    };
+    // An Option of a composite (an enum, say): `anyOf: [T, null]` becomes T.
+    for key in ["anyOf", "oneOf"] {
+        if let Some(Value::Array(alternatives)) = map.get(key) {
+            let one: Vec<Value> = alternatives
+                .iter()
+                .filter(|a| a.get("type").is_none_or(|t| t != "null"))
+                .cloned()
+                .collect();
+            if let [Value::Object(only)] = one.as_slice() {
+                map.remove(key);
+                for (k, v) in only {
+                    map.entry(k.clone()).or_insert_with(|| v.clone());
+                }
+            }
+        }
+        // A unit enum whose variants are documented: `oneOf` string constants.
+        if let Some(Value::Array(alternatives)) = map.get(key) {
+            let consts: Option<Vec<Value>> = alternatives
+                .iter()
+                .map(|a| (a.get("type")? == "string").then(|| a.get("const").cloned())?)
+                .collect();
+            if let Some(consts) = consts {
+                map.remove(key);
+                map.insert("type".into(), "string".into());
+                map.insert("enum".into(), Value::Array(consts));
+            }
+        }
+    }
+    if let Some(Value::Array(kinds)) = map.get("type") {
+        let one: Vec<Value> = kinds.iter().filter(|k| *k != "null").cloned().collect();
+        if one.len() == 1 {
+            map.insert("type".into(), one[0].clone());
+        }
+    }
+    for key in [
+        "required",
+        "format",
+        "minimum",
+        "maximum",
+        "minItems",
+        "maxItems",
+        "additionalProperties",
+        "default",
+    ] {
+        map.remove(key);
+    }
+    if let Some(items) = map.get_mut("items") {
+        foxglove_form(items);
+    }
+    if let Some(Value::Object(props)) = map.get_mut("properties") {
+        for v in props.values_mut() {
+            foxglove_form(v);
+        }
+        props.retain(|_, v| foxglove_takes(v));
+    }
+}
+
+/// Whether Foxglove's parser takes this (already rewritten) field schema.
+fn foxglove_takes(schema: &serde_json::Value) -> bool {
+    match schema.get("type").and_then(|t| t.as_str()) {
+        Some("object") => schema.get("properties").is_some_and(|p| p.is_object()),
+        Some("array") => schema.get("items").is_some_and(|items| {
+            items.get("type").and_then(|t| t.as_str()) != Some("array") && foxglove_takes(items)
+        }),
+        Some("string" | "number" | "integer" | "boolean") => true,
+        _ => false,
+    }
 }
 
 fn time() -> String {
@@ -387,6 +299,51 @@ mod tests {
         ] {
             let v: serde_json::Value = serde_json::from_str(&s).unwrap();
             assert_eq!(v["type"], "object");
+        }
+    }
+
+    use super::*;
+
+    /// Every field of every record, down to the leaves, is declared (with the types serde
+    /// writes), except where Foxglove takes no declaration.
+    #[test]
+    fn the_derived_schemas_declare_every_field_in_foxglove_form() {
+        let stats: serde_json::Value = serde_json::from_str(&stats()).unwrap();
+        let p = &stats["properties"];
+        assert_eq!(stats["title"], STATS_NAME);
+        assert_eq!(p["time_s"]["type"], "number");
+        assert_eq!(p["step"]["type"], "integer");
+        assert_eq!(
+            p["bodies"]["items"]["properties"]["velocity_m_s"]["items"]["type"],
+            "number"
+        );
+        // An Option<struct>: one type, the struct's fields.
+        let pressure = &p["walls"]["items"]["properties"]["pressure"];
+        assert_eq!(pressure["type"], "object");
+        assert_eq!(pressure["properties"]["bin_m"]["type"], "number");
+        // From kerf-systems' counters.
+        assert_eq!(
+            p["counts"]["properties"]["elements_updated"]["type"],
+            "integer"
+        );
+        let results: serde_json::Value = serde_json::from_str(&results()).unwrap();
+        let impact = &results["properties"]["impact"]["properties"];
+        assert_eq!(impact["eroded_volume_m3"]["type"], "number");
+        assert_eq!(impact["rebound_rule"]["type"], "string");
+        assert_eq!(
+            results["properties"]["bodies"]["items"]["properties"]["eroded_by_cause"]["properties"]
+                ["damage"]["properties"]["volume_m3"]["type"],
+            "number"
+        );
+        let event: serde_json::Value = serde_json::from_str(&event()).unwrap();
+        assert_eq!(event["properties"]["message"]["type"], "string");
+        for schema in [&stats, &results, &event] {
+            let text = schema.to_string();
+            assert!(!text.contains("null"), "{text}");
+            assert!(
+                !text.contains("$ref") && !text.contains("\"required\""),
+                "{text}"
+            );
         }
     }
 }

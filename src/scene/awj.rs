@@ -390,7 +390,7 @@ impl AwjCase {
     fn check_solid_material(&self, c: &mut Checker, path: FieldPath, name: &str) {
         let solid = matches!(
             self.materials.get(name),
-            Some(Material::Elastic { .. } | Material::JohnsonCook { .. })
+            Some(Material::Elastic(_) | Material::JohnsonCook(_))
         );
         if !solid {
             c.fail(

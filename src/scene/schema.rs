@@ -9,6 +9,9 @@ use kerf_systems::diagnostics::DiagnosticsConfig;
 use kerf_systems::resources::TimeStepControl;
 // The file format of these equals the physics types: deserialised directly.
 pub use kerf_systems::contact::WallMethod;
+pub use kerf_systems::materials::{
+    JohnsonCook, JohnsonCookDamage as Damage, LinearElastic, MieGruneisen,
+};
 pub use kerf_systems::solid::hex8::{BulkViscosity, HourglassControl as Hourglass, HourglassForm};
 use kerf_systems::sph::SphParams;
 use serde::{Deserialize, Serialize};
@@ -82,35 +85,12 @@ pub struct ImpactSpec {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Material {
-    /// Isotropic linear elasticity.
-    Elastic {
-        /// kg/m^3
-        density: f64,
-        /// Pa
-        youngs_modulus: f64,
-        poisson_ratio: f64,
-    },
+    /// Isotropic linear elasticity: `Elastic(density, youngs_modulus, poisson_ratio)`.
+    Elastic(LinearElastic),
     /// Johnson-Cook strength (no thermal term) on an equation of state, with optional
-    /// Johnson-Cook damage: `sigma_y = (A + B eps_p^n)(1 + C ln(rate/rate0))`.
-    JohnsonCook {
-        /// kg/m^3
-        density: f64,
-        /// G (Pa)
-        shear_modulus: f64,
-        /// A (Pa)
-        yield_stress: f64,
-        /// B (Pa)
-        hardening: f64,
-        /// n
-        hardening_exponent: f64,
-        /// C
-        strain_rate_coefficient: f64,
-        /// rate0 (1/s); the rate factor is 1 below it.
-        reference_strain_rate: f64,
-        eos: Eos,
-        #[serde(default)]
-        damage: Option<Damage>,
-    },
+    /// Johnson-Cook damage: `sigma_y = (A + B eps_p^n)(1 + C ln(rate/rate0))`. The fields
+    /// are the model's own (`kerf_systems::materials::JohnsonCook`, units there).
+    JohnsonCook(JohnsonCook),
     /// A fluid for SPH bodies: barotropic pressure law and Newtonian viscosity.
     Fluid {
         /// rho0 (kg/m^3), the density at zero pressure
@@ -154,47 +134,6 @@ pub enum FluidEos {
 
 fn default_tait_exponent() -> f64 {
     7.0
-}
-
-/// Equation of state (pressure from density and internal energy).
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub enum Eos {
-    /// Mie-Gruneisen on the linear Hugoniot `Us = C0 + S up`.
-    MieGruneisen {
-        /// C0 (m/s)
-        sound_speed: f64,
-        /// S
-        slope: f64,
-        /// gamma0
-        gruneisen: f64,
-        /// a, the first-order volume correction of gamma (default 0)
-        #[serde(default)]
-        volume_correction: f64,
-    },
-}
-
-/// Johnson-Cook damage constants; the failure strain is
-/// `(D1 + D2 exp(D3 sigma*)) (1 + D4 ln(rate/rate0))`, sigma* = mean stress / von Mises
-/// (mean stress positive in tension).
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct Damage {
-    pub d1: f64,
-    pub d2: f64,
-    pub d3: f64,
-    pub d4: f64,
-    /// No damage accumulates below this triaxiality (default -1/3).
-    #[serde(default = "default_triaxiality_cutoff")]
-    pub triaxiality_cutoff: f64,
-    /// Lower bound on the failure strain (default 0: none). A floor with a lower cut-off
-    /// lets compressed material fail after at least this plastic strain.
-    #[serde(default)]
-    pub failure_strain_floor: f64,
-}
-
-fn default_triaxiality_cutoff() -> f64 {
-    -1.0 / 3.0
 }
 
 /// A body of the scene.

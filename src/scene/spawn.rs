@@ -6,9 +6,7 @@ use glam::DVec3;
 use kerf_systems::components::*;
 use kerf_systems::contact::{RigidWall, Walls};
 use kerf_systems::diagnostics::{DiagnosticsConfig, EnergyReport};
-use kerf_systems::materials::{
-    JohnsonCook, JohnsonCookDamage, LinearElastic, MaterialTable, MieGruneisen, SolidMaterial,
-};
+use kerf_systems::materials::{MaterialTable, MieGruneisen, SolidMaterial};
 use kerf_systems::resources::*;
 use kerf_systems::solid::erosion::ExteriorFaces;
 use kerf_systems::solid::hex8::{self, ElementParams};
@@ -264,56 +262,8 @@ fn to_dof(d: DofSpec) -> Dof {
 /// The solid model a scene's material describes (`None` for a fluid: see [`build_fluid`]).
 pub fn build_material(m: &schema::Material) -> Option<Box<dyn SolidMaterial>> {
     Some(match m {
-        schema::Material::Elastic {
-            density,
-            youngs_modulus,
-            poisson_ratio,
-        } => Box::new(LinearElastic {
-            density_kg_m3: *density,
-            youngs_modulus_pa: *youngs_modulus,
-            poisson_ratio: *poisson_ratio,
-        }),
-        schema::Material::JohnsonCook {
-            density,
-            shear_modulus,
-            yield_stress,
-            hardening,
-            hardening_exponent,
-            strain_rate_coefficient,
-            reference_strain_rate,
-            eos,
-            damage,
-        } => {
-            let schema::Eos::MieGruneisen {
-                sound_speed,
-                slope,
-                gruneisen,
-                volume_correction,
-            } = *eos;
-            Box::new(JohnsonCook {
-                density_kg_m3: *density,
-                shear_modulus_pa: *shear_modulus,
-                yield_stress_pa: *yield_stress,
-                hardening_pa: *hardening,
-                hardening_exponent: *hardening_exponent,
-                strain_rate_coefficient: *strain_rate_coefficient,
-                reference_strain_rate: *reference_strain_rate,
-                eos: MieGruneisen {
-                    c0_m_s: sound_speed,
-                    s: slope,
-                    gamma0: gruneisen,
-                    a: volume_correction,
-                },
-                damage: damage.map(|d| JohnsonCookDamage {
-                    d1: d.d1,
-                    d2: d.d2,
-                    d3: d.d3,
-                    d4: d.d4,
-                    triaxiality_cutoff: d.triaxiality_cutoff,
-                    failure_strain_floor: d.failure_strain_floor,
-                }),
-            })
-        }
+        schema::Material::Elastic(model) => Box::new(*model),
+        schema::Material::JohnsonCook(model) => Box::new(*model),
         schema::Material::Fluid { .. } => return None,
     })
 }

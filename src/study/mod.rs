@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::KerfError;
 use crate::scene::awj::{AwjCase, JetSpeed, Shape};
-use crate::scene::schema::{Damage, Material};
+use crate::scene::schema::{Damage, JohnsonCook, Material};
 use crate::scene::{
     FieldPath, Issue, LocatedIssue, SceneError, SourceMap, locate_issues, ron_options, syntax_error,
 };
@@ -338,7 +338,7 @@ pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
 /// The Johnson-Cook damage of the workpiece's material, if it has one.
 fn workpiece_damage_of(case: &AwjCase) -> Option<&Damage> {
     match case.materials.get(&case.workpiece.material)? {
-        Material::JohnsonCook { damage, .. } => damage.as_ref(),
+        Material::JohnsonCook(m) => m.damage.as_ref(),
         _ => None,
     }
 }
@@ -347,9 +347,9 @@ fn workpiece_damage_of(case: &AwjCase) -> Option<&Damage> {
 fn workpiece_damage(case: &mut AwjCase) -> Result<&mut Damage, String> {
     let name = case.workpiece.material.clone();
     match case.materials.get_mut(&name) {
-        Some(Material::JohnsonCook {
+        Some(Material::JohnsonCook(JohnsonCook {
             damage: Some(d), ..
-        }) => Ok(d),
+        })) => Ok(d),
         _ => Err(format!(
             "the workpiece's material '{name}' has no Johnson-Cook damage to set"
         )),

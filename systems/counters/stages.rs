@@ -23,7 +23,16 @@ pub struct StageTimings {
 }
 
 /// What kerf's FE stages did in one step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 pub struct StageCounts {
     /// StressUpdate: hex8 elements updated.
     pub elements_updated: u64,

@@ -4,10 +4,16 @@ use super::{MaterialInput, Moduli, SolidMaterial};
 use crate::components::MaterialState;
 use crate::math::SymTensor;
 
-/// Linear elastic solid given by density, Young's modulus and Poisson's ratio.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Linear elastic solid given by density, Young's modulus and Poisson's ratio; a scene's
+/// `Elastic(density, youngs_modulus, poisson_ratio)` material.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
 pub struct LinearElastic {
+    /// kg/m^3
+    #[serde(rename = "density")]
     pub density_kg_m3: f64,
+    /// Pa
+    #[serde(rename = "youngs_modulus")]
     pub youngs_modulus_pa: f64,
     pub poisson_ratio: f64,
 }

@@ -24,19 +24,28 @@ use super::{MaterialInput, MieGruneisen, Moduli, SolidMaterial};
 use crate::components::MaterialState;
 use crate::math::SymTensor;
 
-/// Johnson-Cook damage constants.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Johnson-Cook damage constants; a scene material's `damage: (d1, d2, d3, d4, ..)`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
 pub struct JohnsonCookDamage {
     pub d1: f64,
     pub d2: f64,
     pub d3: f64,
     pub d4: f64,
-    /// No damage accumulates while the triaxiality is below this value.
+    /// No damage accumulates while the triaxiality is below this value (default -1/3).
+    #[serde(default = "default_triaxiality_cutoff")]
     pub triaxiality_cutoff: f64,
-    /// Lower bound on the failure strain (0: none). With a floor, compressed material
-    /// accumulates damage at the floor's rate instead of at a failure strain that tends to
-    /// zero and turns negative (LS-DYNA's `EFMIN` of `*MAT_JOHNSON_COOK` plays this role).
+    /// Lower bound on the failure strain (default 0: none). With a floor, compressed
+    /// material accumulates damage at the floor's rate instead of at a failure strain that
+    /// tends to zero and turns negative (LS-DYNA's `EFMIN` of `*MAT_JOHNSON_COOK` plays this
+    /// role).
+    #[serde(default)]
     pub failure_strain_floor: f64,
+}
+
+/// Bao and Wierzbicki's (2005) cut-off: no ductile fracture below a triaxiality of -1/3.
+fn default_triaxiality_cutoff() -> f64 {
+    -1.0 / 3.0
 }
 
 impl JohnsonCookDamage {
@@ -48,14 +57,23 @@ impl JohnsonCookDamage {
     }
 }
 
-/// Johnson-Cook strength on a Mie-Gruneisen equation of state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Johnson-Cook strength on a Mie-Gruneisen equation of state; a scene's
+/// `JohnsonCook(density, shear_modulus, yield_stress, hardening, hardening_exponent,
+/// strain_rate_coefficient, reference_strain_rate, eos, damage)` material.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
 pub struct JohnsonCook {
+    /// kg/m^3
+    #[serde(rename = "density")]
     pub density_kg_m3: f64,
+    /// G (Pa)
+    #[serde(rename = "shear_modulus")]
     pub shear_modulus_pa: f64,
     /// A: initial yield stress (Pa).
+    #[serde(rename = "yield_stress")]
     pub yield_stress_pa: f64,
     /// B: hardening modulus (Pa).
+    #[serde(rename = "hardening")]
     pub hardening_pa: f64,
     /// n: hardening exponent.
     pub hardening_exponent: f64,
@@ -63,8 +81,31 @@ pub struct JohnsonCook {
     pub strain_rate_coefficient: f64,
     /// Reference strain rate (1/s).
     pub reference_strain_rate: f64,
+    /// The pressure; in a scene `eos: MieGruneisen(..)`, the one solid EOS kerf has.
+    #[serde(with = "solid_eos")]
     pub eos: MieGruneisen,
+    #[serde(default)]
     pub damage: Option<JohnsonCookDamage>,
+}
+
+/// A solid's equation of state as the scene file names it: a variant per law (one so far).
+mod solid_eos {
+    use super::MieGruneisen;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Deserialize, Serialize)]
+    enum Eos {
+        MieGruneisen(MieGruneisen),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<MieGruneisen, D::Error> {
+        let Eos::MieGruneisen(m) = Eos::deserialize(d)?;
+        Ok(m)
+    }
+
+    pub fn serialize<S: Serializer>(m: &MieGruneisen, s: S) -> Result<S::Ok, S::Error> {
+        Eos::MieGruneisen(*m).serialize(s)
+    }
 }
 
 impl JohnsonCook {

@@ -13,16 +13,22 @@
 //! compression. Water in the reference model is the special case `S = 0, g0 = 0`:
 //! `p = rho0 C0^2 (1 - rho0/rho)` in compression.
 
-/// The constants of the equation of state (the density is the material's).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The constants of the equation of state (the density is the material's); a scene's
+/// `eos: MieGruneisen(sound_speed, slope, gruneisen, volume_correction)`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
 pub struct MieGruneisen {
     /// Bulk sound speed C0 (m/s): the intercept of the Us-Up line.
+    #[serde(rename = "sound_speed")]
     pub c0_m_s: f64,
     /// Slope S of the Us-Up line.
+    #[serde(rename = "slope")]
     pub s: f64,
     /// Gruneisen coefficient gamma0.
+    #[serde(rename = "gruneisen")]
     pub gamma0: f64,
-    /// First-order volume correction `a` of gamma.
+    /// First-order volume correction `a` of gamma (default 0).
+    #[serde(rename = "volume_correction", default)]
     pub a: f64,
 }
 

@@ -73,7 +73,16 @@ impl ErosionCause {
 }
 
 /// Elements of one cause deleted so far: how many, and their initial volume (m^3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 pub struct ErosionTally {
     pub elements: u64,
     pub volume_m3: f64,
@@ -82,7 +91,16 @@ pub struct ErosionTally {
 /// A body's deleted elements by why they went: what the eroded volume is made of (damage
 /// is material failure; the other causes are numerical safeguards whose share a user must
 /// see before taking the eroded volume for removed material).
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
 pub struct ErodedByCause {
     pub damage: ErosionTally,
     pub inverted: ErosionTally,

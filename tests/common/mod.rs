@@ -97,11 +97,9 @@ pub fn rel(measured: f64, expected: f64) -> f64 {
 /// Elastic constants (density, E, nu) of the first material of a scene.
 pub fn elastic(scene: &SceneFile) -> (f64, f64, f64) {
     match scene.scene.materials.values().next().unwrap() {
-        kerf::scene::schema::Material::Elastic {
-            density,
-            youngs_modulus,
-            poisson_ratio,
-        } => (*density, *youngs_modulus, *poisson_ratio),
+        kerf::scene::schema::Material::Elastic(m) => {
+            (m.density_kg_m3, m.youngs_modulus_pa, m.poisson_ratio)
+        }
         other => panic!("not an elastic material: {other:?}"),
     }
 }

@@ -11,85 +11,66 @@ pub(super) fn check_materials(c: &mut Checker, scene: &Scene) {
     for (name, m) in &scene.materials {
         let p = root.field("materials").key(name);
         match m {
-            Material::Elastic {
-                density,
-                youngs_modulus,
-                poisson_ratio,
-            } => {
-                c.positive(p.field("density"), "density (kg/m^3)", *density);
+            Material::Elastic(m) => {
+                c.positive(p.field("density"), "density (kg/m^3)", m.density_kg_m3);
                 c.positive(
                     p.field("youngs_modulus"),
                     "Young's modulus (Pa)",
-                    *youngs_modulus,
+                    m.youngs_modulus_pa,
                 );
-                if !(*poisson_ratio > -1.0 && *poisson_ratio < 0.5) {
+                if !(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5) {
                     c.fail(
                         p.field("poisson_ratio"),
                         format!(
-                            "Poisson's ratio must lie in (-1, 0.5) for a stable isotropic solid, got {poisson_ratio}"
+                            "Poisson's ratio must lie in (-1, 0.5) for a stable isotropic solid, got {}",
+                            m.poisson_ratio
                         ),
                     );
                 }
             }
-            Material::JohnsonCook {
-                density,
-                shear_modulus,
-                yield_stress,
-                hardening,
-                hardening_exponent,
-                strain_rate_coefficient,
-                reference_strain_rate,
-                eos,
-                damage,
-            } => {
-                c.positive(p.field("density"), "density (kg/m^3)", *density);
+            Material::JohnsonCook(m) => {
+                c.positive(p.field("density"), "density (kg/m^3)", m.density_kg_m3);
                 c.positive(
                     p.field("shear_modulus"),
                     "shear modulus (Pa)",
-                    *shear_modulus,
+                    m.shear_modulus_pa,
                 );
                 c.non_negative(
                     p.field("yield_stress"),
                     "yield stress A (Pa)",
-                    *yield_stress,
+                    m.yield_stress_pa,
                 );
-                c.non_negative(p.field("hardening"), "hardening B (Pa)", *hardening);
+                c.non_negative(p.field("hardening"), "hardening B (Pa)", m.hardening_pa);
                 c.positive(
                     p.field("hardening_exponent"),
                     "hardening exponent n",
-                    *hardening_exponent,
+                    m.hardening_exponent,
                 );
                 c.non_negative(
                     p.field("strain_rate_coefficient"),
                     "strain-rate coefficient C",
-                    *strain_rate_coefficient,
+                    m.strain_rate_coefficient,
                 );
                 c.positive(
                     p.field("reference_strain_rate"),
                     "reference strain rate (1/s)",
-                    *reference_strain_rate,
+                    m.reference_strain_rate,
                 );
-                let Eos::MieGruneisen {
-                    sound_speed,
-                    slope,
-                    gruneisen,
-                    volume_correction,
-                } = eos;
                 let ep = p.field("eos");
                 c.positive(
                     ep.field("sound_speed"),
                     "bulk sound speed C0 (m/s)",
-                    *sound_speed,
+                    m.eos.c0_m_s,
                 );
-                c.non_negative(ep.field("slope"), "Hugoniot slope S", *slope);
-                c.non_negative(ep.field("gruneisen"), "Gruneisen coefficient", *gruneisen);
-                if !volume_correction.is_finite() {
+                c.non_negative(ep.field("slope"), "Hugoniot slope S", m.eos.s);
+                c.non_negative(ep.field("gruneisen"), "Gruneisen coefficient", m.eos.gamma0);
+                if !m.eos.a.is_finite() {
                     c.fail(
                         ep.field("volume_correction"),
                         "the volume correction must be finite",
                     );
                 }
-                if let Some(d) = damage {
+                if let Some(d) = &m.damage {
                     let dp = p.field("damage");
                     for (name, v) in [("d1", d.d1), ("d2", d.d2), ("d3", d.d3), ("d4", d.d4)] {
                         if !v.is_finite() {
