@@ -194,18 +194,9 @@ pub fn no_failure(failure: Res<Failure>) -> bool {
 /// forces before the first stage, choosing the time step between ErosionDeletion and
 /// Contact, advancing the clock after Integrate, and the diagnostics.
 pub fn configure_stages(schedule: &mut Schedule) {
-    schedule.configure_sets(
-        (
-            SimSet::NeighbourGrid,
-            SimSet::KernelSums,
-            SimSet::StressUpdate,
-            SimSet::ErosionDeletion,
-            SimSet::Contact,
-            SimSet::Integrate,
-            SimSet::Record,
-        )
-            .chain(),
-    );
+    for pair in SimSet::ALL.windows(2) {
+        schedule.configure_sets(pair[0].before(pair[1]));
+    }
     for set in SimSet::ALL {
         if set != SimSet::Record {
             schedule.configure_sets(set.run_if(no_failure));

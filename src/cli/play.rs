@@ -447,7 +447,7 @@ fn print_stage_summary(stats: &[StatsRecord]) {
     let step_wall = mean(&|s| s.step_wall_s);
     if step_wall > 0.0 {
         println!(
-            "  per step: {:.2} ms wall, {:.2} ms ({:.1}%) of it in kerf's stages (the rest: schedule, diagnostics, recording, user systems)",
+            "  per step: {:.2} ms wall, {:.2} ms ({:.1}%) of it in kerf's stages, user systems in them included (the rest: the time step's choice, the clock, diagnostics and recording)",
             1e3 * step_wall,
             1e3 * total,
             100.0 * total / step_wall

@@ -794,6 +794,18 @@ impl NodeExtent {
         let tol = 1e-6 * (hi - lo).length();
         Self { lo, hi, tol }
     }
+
+    /// The issue of a region (at `path`) that selects no node of the body.
+    fn selects_nothing(&self, path: FieldPath, body: &str) -> Issue {
+        Issue {
+            path,
+            message: format!(
+                "selects no nodes of body '{body}' (its nodes span {:?} .. {:?} m)",
+                self.lo.to_array(),
+                self.hi.to_array()
+            ),
+        }
+    }
 }
 
 /// Each node's boundary condition: held normal to the symmetry planes (a deformable body),
@@ -831,15 +843,8 @@ fn node_constraints(
             }
         }
         if selected.is_empty() {
-            issues.push(Issue {
-                path: root.field("boundary_conditions").index(i).field("region"),
-                message: format!(
-                    "selects no nodes of body '{}' (its nodes span {:?} .. {:?} m)",
-                    body.name,
-                    extent.lo.to_array(),
-                    extent.hi.to_array()
-                ),
-            });
+            let path = root.field("boundary_conditions").index(i).field("region");
+            issues.push(extent.selects_nothing(path, &body.name));
         }
     }
     constraints
@@ -861,15 +866,8 @@ fn node_loads(
         }
         let selected = select(&mesh.nodes, &load.region, extent.tol);
         if selected.is_empty() {
-            issues.push(Issue {
-                path: root.field("loads").index(i).field("region"),
-                message: format!(
-                    "selects no nodes of body '{}' (its nodes span {:?} .. {:?} m)",
-                    body.name,
-                    extent.lo.to_array(),
-                    extent.hi.to_array()
-                ),
-            });
+            let path = root.field("loads").index(i).field("region");
+            issues.push(extent.selects_nothing(path, &body.name));
             continue;
         }
         let share = DVec3::from(load.force) / selected.len() as f64;
