@@ -32,7 +32,7 @@ pub enum Command {
     Run {
         /// Scene file (RON).
         scene: PathBuf,
-        /// Recording to write (default: the scene's output.file, else runs/<scene>.mcap).
+        /// Recording to write (default: the scene's output.file, else runs/SCENE.mcap).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores; results are identical for any count).
@@ -114,7 +114,7 @@ pub enum Command {
         /// Element sizes (um), comma separated.
         #[arg(long, value_delimiter = ',', default_values_t = vec![60.0, 50.0, 40.0, 30.0, 20.0])]
         sizes: Vec<f64>,
-        /// Output folder (default runs/<case>_converge).
+        /// Output folder (default runs/CASE_converge).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads per run (default: all cores).
@@ -137,7 +137,7 @@ pub enum Command {
         /// elastic-quarter, rigid-full, rigid-half, rigid-quarter.
         #[arg(long, value_delimiter = ',')]
         models: Vec<String>,
-        /// Output folder (default runs/<case>_fidelity).
+        /// Output folder (default runs/CASE_fidelity).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads per run (default: all cores).

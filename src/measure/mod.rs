@@ -1,6 +1,6 @@
 //! Measurements of a run beyond the energy ledger: one body's impact on another
 //! ([`impact`]: impact velocity, rebound, impact shift, the stop rule) and the crater it
-//! leaves ([`crater`]: depth, width and the profile of a section through the impact point,
+//! leaves ([`mod@crater`]: depth, width and the profile of a section through the impact point,
 //! by element columns; [`surface`]: displaced volume, pile-up, depth and width from the
 //! interpolated deformed surface); and the front of a fluid body ([`front`]: the
 //! furthest point of its largest connected body of particles, spray excluded).

@@ -336,7 +336,7 @@ pub fn record_stats_and_events(
 }
 
 /// Node, element and surface snapshots (and the meshes, once), every `snapshot_every`
-/// steps: the components are gathered by slot once ([`Snapshot`]), then one writer per
+/// steps: the components are gathered by slot once (`Snapshot`), then one writer per
 /// channel writes each body's message.
 #[allow(clippy::too_many_arguments)]
 pub fn record_snapshots(

@@ -46,7 +46,7 @@ pub struct CaseNeeds {
 /// allocations).
 const SAMPLED_STEPS: u64 = 3;
 
-/// Sets up `case` on `threads` threads, takes [`SAMPLED_STEPS`] steps and reads what the
+/// Sets up `case` on `threads` threads, takes `SAMPLED_STEPS` steps and reads what the
 /// whole run will need.
 pub fn estimate(study: &StudyFile, case: &Case, threads: usize) -> Result<CaseNeeds, KerfError> {
     let mut file = super::runner::case_scene(study, case)?;
