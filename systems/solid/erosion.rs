@@ -13,7 +13,6 @@
 use bevy_ecs::prelude::*;
 use glam::DVec3;
 
-use crate::SimSet;
 use crate::components::*;
 use crate::resources::*;
 use crate::solid::SolidWorkspace;
@@ -48,11 +47,6 @@ pub fn needed(world: &World) -> bool {
             || e.min_time_step_s.is_some()
             || e.min_jacobian_ratio.is_some()
     })
-}
-
-/// Adds element deletion to the ErosionDeletion stage.
-pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(erode_elements.in_set(SimSet::ErosionDeletion));
 }
 
 /// Deletes the elements the element pass flagged, lowest slot first.

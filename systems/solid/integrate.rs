@@ -5,7 +5,6 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::StagePart;
 use crate::components::*;
 use crate::counters::StageTimings;
 use crate::resources::*;
@@ -31,11 +30,6 @@ pub struct EnergyLedger {
     /// The same for SPH particles: body forces, and the wall images' power.
     pub last_fluid_external_j: f64,
     pub last_fluid_boundary_j: f64,
-}
-
-/// Adds the node integrator to the Integrate stage (its first part).
-pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(central_difference.in_set(StagePart::SolidMotion));
 }
 
 type NodeQuery<'w, 's> = Query<

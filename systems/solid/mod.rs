@@ -16,7 +16,7 @@ pub use workspace::*;
 
 use bevy_ecs::prelude::*;
 
-use crate::Method;
+use crate::{Method, SimSet, StagePart};
 
 /// FE solids: the stress update where there are elements, element deletion where a body
 /// can lose elements, and the node integrator.
@@ -32,10 +32,10 @@ fn has_nodes(world: &World) -> bool {
 
 fn add_systems(world: &World, schedule: &mut Schedule) {
     if world.resource::<SolidWorkspace>().element_count() > 0 {
-        stress_update::add_to_schedule(schedule);
+        schedule.add_systems(stress_update::hex8_stress_update.in_set(SimSet::StressUpdate));
     }
     if erosion::needed(world) {
-        erosion::add_to_schedule(schedule);
+        schedule.add_systems(erosion::erode_elements.in_set(SimSet::ErosionDeletion));
     }
-    integrate::add_to_schedule(schedule);
+    schedule.add_systems(integrate::central_difference.in_set(StagePart::SolidMotion));
 }

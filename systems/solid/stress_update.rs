@@ -10,18 +10,12 @@
 
 use bevy_ecs::prelude::*;
 
-use crate::SimSet;
 use crate::components::*;
 use crate::counters::StageTimings;
 use crate::materials::MaterialTable;
 use crate::resources::*;
 use crate::solid::hex8::ElementFailure;
 use crate::solid::{ElementColumns, ElementSums, SolidWorkspace, in_slot_order};
-
-/// Adds the solid stress update to the StressUpdate stage.
-pub fn add_to_schedule(schedule: &mut Schedule) {
-    schedule.add_systems(hex8_stress_update.in_set(SimSet::StressUpdate));
-}
 
 type NodeQuery<'w, 's> = Query<
     'w,
