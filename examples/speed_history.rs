@@ -6,13 +6,19 @@
 //!     0.5=docs/study/cases/g1_d0.5mm_rp0mm.mcap 1.5=docs/study/cases/g1_d1.5mm_rp0mm.mcap
 //! ```
 //! Each argument is `D=FILE.mcap`, D the case's vertical distance in mm. Writes
-//! `<out>.png` and `<out>.csv` (time, speed along -y of the body `abrasive`, per case).
+//! `<out>.png` and `<out>.csv` (time since the particle's release, speed along -y of the
+//! body `abrasive`, per case).
 //!
 //! Why the shock: the jet's front starts at the plate (docs/model.md), so at t = 0 the
 //! water column strikes it as a water hammer. The shock runs up the jet at `c0 - v_w` in
 //! the lab frame (c0 1450 m/s: `S = 0`, so the shock speed is the sound speed; v_w the jet
 //! speed) and meets the particle's lowest point, `d` above the plate and closing at `v_p`,
 //! at `t = d / (c0 - v_w + v_p)`. The table gives that time for each case.
+//!
+//! A case with a jet run-up (`jet.run_up`, its recording has a `released` event at T) is
+//! drawn against the time since its release, so that it lines up with the others at the
+//! same distance; its particle starts `v_p T` higher and the shock meets it at
+//! `(d + v_p T) / (c0 - v_w + v_p)`, before its release when `T > d / (c0 - v_w)`.
 
 use std::path::PathBuf;
 
@@ -32,29 +38,40 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .ok_or("usage: speed_history OUT D_MM=FILE.mcap ...")?,
     );
     let mut series = Vec::new();
-    let mut csv = String::from("vertical_distance_mm,time_s,speed_m_s\n");
+    let mut csv = String::from("vertical_distance_mm,run_up_s,time_since_release_s,speed_m_s\n");
     for arg in args {
         let (label, file) = arg.split_once('=').ok_or("arguments are D_MM=FILE.mcap")?;
         let d_mm: f64 = label.parse()?;
         let run = RunFile::open(file)?;
+        let run_up_s = run
+            .events
+            .iter()
+            .find(|e| e.kind == "released")
+            .map_or(0.0, |e| e.time_s);
         let points: Vec<(f64, f64)> = run
             .stats
             .iter()
             .filter_map(|s| {
                 let b = s.bodies.iter().find(|b| b.name == "abrasive")?;
-                Some((s.time_s, -b.velocity_m_s[1]))
+                Some((s.time_s - run_up_s, -b.velocity_m_s[1]))
             })
             .collect();
         for (t, v) in &points {
-            csv.push_str(&format!("{label},{t:e},{v:.2}\n"));
+            csv.push_str(&format!("{label},{:e},{t:e},{v:.2}\n", run_up_s));
         }
-        let shock_s = d_mm * 1e-3 / (SOUND_SPEED_M_S - JET_SPEED_M_S + PARTICLE_SPEED_M_S);
+        let closing = SOUND_SPEED_M_S - JET_SPEED_M_S + PARTICLE_SPEED_M_S;
+        let shock_s = (d_mm * 1e-3 + PARTICLE_SPEED_M_S * run_up_s) / closing - run_up_s;
+        let name = if run_up_s > 0.0 {
+            format!("d {label} mm, run-up {:.1} us", run_up_s * 1e6)
+        } else {
+            format!("d {label} mm")
+        };
         println!(
-            "d {label} mm: the start-up shock meets the particle at {:.2} us",
+            "{name}: the start-up shock meets the particle at {:.2} us (from its release)",
             shock_s * 1e6
         );
         series.push((
-            format!("d {label} mm (shock at {:.2} us)", shock_s * 1e6),
+            format!("{name} (shock at {:.2} us)", shock_s * 1e6),
             points.iter().map(|(t, v)| (t * 1e6, *v)).collect(),
         ));
     }
@@ -62,9 +79,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &out,
         [
             "Abrasive particle speed on the jet axis (R_p 0, 90 deg)",
-            "time (us)",
+            "time since the particle's release (us)",
             "particle speed toward the plate (m/s)",
-            "kerf study at 30 um, quarter model; shock: d / (c0 - v_w + v_p), the jet's start-up water hammer meeting the particle",
+            "kerf at 30 um, quarter model; shock: (d + v_p T) / (c0 - v_w + v_p) - T, the jet's start-up water hammer meeting the particle (T the run-up)",
         ],
         series,
         &csv,

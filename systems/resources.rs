@@ -20,7 +20,7 @@ pub struct SimClock {
 }
 
 /// How the time step is chosen.
-#[derive(Resource, Clone, Copy, Debug)]
+#[derive(Resource, Clone, Debug)]
 pub struct TimeStepControl {
     /// Fraction of the smallest stable step used (0 < f <= 1).
     pub safety_factor: f64,
@@ -31,6 +31,10 @@ pub struct TimeStepControl {
     pub allow_unstable: bool,
     /// End of the run (s): the last step is shortened to land on it.
     pub end_time_s: Option<f64>,
+    /// Times a step ends on exactly (s), as on the end time: the releases of held bodies
+    /// ([`crate::solid::hold`]), so that a hold lasts what the scene says, not to the next
+    /// step's start.
+    pub land_on_s: Vec<f64>,
 }
 
 impl Default for TimeStepControl {
@@ -40,6 +44,7 @@ impl Default for TimeStepControl {
             fixed_dt_s: None,
             allow_unstable: false,
             end_time_s: None,
+            land_on_s: Vec::new(),
         }
     }
 }

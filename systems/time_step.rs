@@ -86,6 +86,11 @@ pub fn choose_time_step(
         }
         _ => dt,
     };
+    let dt = control
+        .land_on_s
+        .iter()
+        .filter(|&&t| clock.time_s < t && clock.time_s + dt > t && t - clock.time_s > 1e-3 * dt)
+        .fold(dt, |dt, &t| dt.min(t - clock.time_s));
     clock.dt_s = dt;
     limits.governing = Some(limit);
 }

@@ -572,6 +572,75 @@ fn f6_sphere_drag_resolution_ladder() {
     }
 }
 
+/// Drag coefficient of a held body from the water's force on it (the contact record of the
+/// pair body-water, a quarter model: quarter force over quarter area), averaged over the
+/// records with `t0 <= time <= t1`, at the held `speed`.
+fn held_drag_coefficient(
+    file: &RunFile,
+    body: &str,
+    diameter: f64,
+    speed: f64,
+    t0: f64,
+    t1: f64,
+) -> f64 {
+    let area = std::f64::consts::PI * diameter * diameter / 4.0 / 4.0;
+    let cd: Vec<f64> = file
+        .stats
+        .iter()
+        .filter(|s| s.time_s >= t0 && s.time_s <= t1)
+        .filter_map(|s| {
+            let c = s.contacts.iter().find(|c| c.first == body)?;
+            // The water pushes the sphere back along +y (it moves along -y).
+            Some(2.0 * c.force_on_first_n[1] / (1000.0 * speed * speed * area))
+        })
+        .collect();
+    assert!(cd.len() > 10, "{} records of the drag force", cd.len());
+    cd.iter().sum::<f64>() / cd.len() as f64
+}
+
+/// F6 held (issue 17, item 1): the same sphere held at a constant speed through still water
+/// (`held_until`: in its frame, a uniform stream past a held sphere), at 100, 300 and
+/// 638.3 m/s: Re 1.6e4, 4.7e4, 1.0e5, M 0.07, 0.21, 0.44, cavitation number (tension
+/// cut-off 0.1 MPa over rho v^2 / 2) 0.02, 2.2e-3, 4.9e-4. Cd from the water's force on it,
+/// averaged over 1.5 to 4.5 diameters of travel (after the start-up transient), must lie
+/// in the band of `f6_sphere_drag_in_still_water` (0.30-0.50: the cavity-running sphere at
+/// zero cavitation number, May 1975 and Truscott et al. 2014, to the wetted sphere on the
+/// subcritical plateau, Clift, Grace and Weber 1978; at Re 1.6e4 the standard curve gives
+/// about 0.40-0.42). Ignored: about 1, 3 and 9 minutes on two cores. Measured 2026-12-17
+/// (18 um spacing): see docs/accuracy.md ("Drag of the particle in water").
+#[test]
+#[ignore = "three runs at constant speed: about 13 minutes on two cores"]
+fn f6_held_sphere_drag_across_speeds() {
+    let d = 180e-6;
+    for speed in [638.3, 300.0, 100.0] {
+        let end = 4.5 * d / speed;
+        let scene = load_scene(
+            "validation/f6_held_sphere_drag.ron",
+            &[
+                (
+                    "velocity: (0.0, -638.3, 0.0),",
+                    &format!("velocity: (0.0, -{speed}, 0.0),"),
+                ),
+                ("held_until: 1.3e-6,", &format!("held_until: {end:e},")),
+                ("end_time: 1.3e-6", &format!("end_time: {end:e}")),
+            ],
+        );
+        let (results, file) = run(scene, &format!("f6_held_sphere_drag_{speed}"));
+        assert_eq!(results.status, "completed", "{}", results.reason);
+        let cd = held_drag_coefficient(&file, "sphere", d, speed, 1.5 * d / speed, end);
+        let early =
+            held_drag_coefficient(&file, "sphere", d, speed, 0.5 * d / speed, 1.5 * d / speed);
+        println!(
+            "F6 held sphere at {speed} m/s (Re {:.1e}, M {:.2}): Cd {cd:.3} over 1.5-4.5 d of travel ({early:.3} over 0.5-1.5 d), {} steps, {:.0} s",
+            1000.0 * speed * d / 1.14e-3,
+            speed / 1450.0,
+            results.steps,
+            results.wall_time_s
+        );
+        assert!((0.30..=0.50).contains(&cd), "{speed} m/s: Cd {cd}");
+    }
+}
+
 /// Delta-SPH density diffusion changes the compression energy without any force doing
 /// work; its work is booked in the energy ledger (`SphWorkspace::diffusion_work_j`), so a
 /// run with the documented option closes its balance as runs without it do. F1's column

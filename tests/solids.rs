@@ -295,3 +295,75 @@ fn taylor_bar_ladder() {
         print_taylor("ladder", element_size, &t);
     }
 }
+
+/// A held body (`held_until`, the AWJ jet's run-up) moves at its initial velocity whatever
+/// the forces on it, and its small elements do not set the step, until its release; from
+/// then it accelerates under its forces and its elements set the step. Two steel blocks
+/// under gravity 1e6 m/s^2: the held one (0.25 mm cells) released at 2 us, a free one
+/// (1 mm cells) far away. Expected: before the release the held block's velocity is its
+/// initial -10 m/s to round-off (1e-12) and the free block limits the step; after it, its
+/// velocity follows v0 - g (t - T) to within g dt (the leapfrog's half-step staggering: a
+/// release one step late would miss by more) and its elements limit the step; the energy
+/// balance closes as for any prescribed velocity.
+#[test]
+fn a_held_body_keeps_its_velocity_until_its_release() {
+    let source = r#"Scene(
+        name: "held_release",
+        materials: {"steel": Elastic(density: 7850.0, youngs_modulus: 210e9, poisson_ratio: 0.3)},
+        bodies: [
+            Solid(name: "held", material: "steel",
+                  mesh: Box(min: (0.0, 0.0, 0.0), max: (1e-3, 1e-3, 1e-3), element_size: 0.25e-3),
+                  velocity: (0.0, -10.0, 0.0), held_until: 2e-6),
+            Solid(name: "free", material: "steel",
+                  mesh: Box(min: (5e-3, 0.0, 0.0), max: (7e-3, 2e-3, 2e-3), element_size: 1e-3)),
+        ],
+        gravity: (0.0, -1e6, 0.0),
+        time: (end_time: 4e-6),
+        output: (stats_every: 1, snapshot_every: 100000, channels: [Stats, Events]),
+    )"#;
+    let scene = kerf::scene::SceneFile::parse("held_release.ron", source.into())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (results, file) = run(scene, "held_release");
+    assert_eq!(results.status, "completed", "{}", results.reason);
+    let (release, g, v0) = (2e-6, 1e6, -10.0);
+    let (mut held, mut free, mut worst) = (0, 0, 0.0f64);
+    for s in &file.stats {
+        // `time_s` is the end of the record's step.
+        let v = s.bodies[0].velocity_m_s;
+        if s.time_s <= release {
+            held += 1;
+            assert!(
+                (v[1] / v0 - 1.0).abs() < 1e-12 && v[0] == 0.0 && v[2] == 0.0,
+                "held at {}: {v:?}",
+                s.time_s
+            );
+            assert!(s.dt_limited_by.contains("'free'"), "{}", s.dt_limited_by);
+        } else {
+            free += 1;
+            let expected = v0 - g * (s.time_s - release);
+            let miss = (v[1] - expected).abs() / (g * s.dt_s);
+            worst = worst.max(miss);
+            assert!(
+                miss < 1.0,
+                "free at {}: {} against {expected}",
+                s.time_s,
+                v[1]
+            );
+            assert!(s.dt_limited_by.contains("'held'"), "{}", s.dt_limited_by);
+        }
+    }
+    println!(
+        "held body: {held} steps held, {free} free; velocity off v0 - g (t - T) by at most {worst:.2} g dt; energy balance {:.2e}",
+        results.max_abs_energy_balance_error
+    );
+    assert!(held > 5 && free > 5, "{held} held, {free} free");
+    assert!(
+        results.max_abs_energy_balance_error < 1e-6,
+        "{}",
+        results.max_abs_energy_balance_error
+    );
+    assert!(
+        file.events.iter().any(|e| e.kind == "released"),
+        "no release event"
+    );
+}

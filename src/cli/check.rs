@@ -239,6 +239,12 @@ fn print_awj(case: &crate::scene::awj::AwjCase, d: &crate::scene::awj::Derived) 
             case.jet.as_ref().map_or(0.0, |j| j.length),
             t
         );
+        if let Some(run_up) = case.jet.as_ref().map(|j| j.run_up).filter(|t| *t > 0.0) {
+            println!(
+                "  run-up: the jet flows {run_up:.4e} s before the particle is released; until then it is carried at {:.4e} m/s from its centre above",
+                d.abrasive_speed_m_s
+            );
+        }
     } else {
         println!("  no jet: no SPH stages");
     }

@@ -247,6 +247,16 @@ pub struct Jet {
     /// steady jet instead of a finite column. Default false.
     #[serde(default)]
     pub steady: bool,
+    /// Run-up (s): how long the jet flows onto the plate before the particle is free
+    /// (default 0: released at the start). The particle starts `v_p T` farther up its path
+    /// and is carried at its speed `v_p` (held: it does not deform, does not slow and sets no
+    /// time step) until it reaches its place at the distance d at time `T`; the jet's
+    /// start-up shock, made where its front meets the plate at t = 0, has then passed it and
+    /// the stagnation flow has had `T` to form (docs/accuracy.md, "the jet's start-up
+    /// shock"). The maximum time grows by `T`, and the jet's length by `v_w T` (the water
+    /// that flows onto the plate meanwhile).
+    #[serde(default)]
+    pub run_up: f64,
 }
 
 fn default_true() -> bool {
@@ -623,6 +633,7 @@ impl AwjCase {
             c.positive(jp.field("diameter"), "jet diameter (m)", jet.diameter);
             c.positive(jp.field("length"), "jet length (m)", jet.length);
             c.positive(jp.field("spacing"), "particle spacing (m)", jet.spacing);
+            c.non_negative(jp.field("run_up"), "jet run-up (s)", jet.run_up);
             if self.radial_position.abs() > 0.5 * jet.diameter {
                 c.fail(
                     root.field("radial_position"),
@@ -930,12 +941,20 @@ impl AwjCase {
         // Centre on the line R_p e_r - s u with the lowest point at y = d.
         let c_y = self.vertical_distance - lowest.y;
         let s = (c_y - self.radial_position * theta.cos()) / theta.sin();
-        let centre = self.radial_position * e_r - s * u;
-        let low = centre + lowest;
-        let path = low.y / theta.sin();
-        let predicted = low + path * u;
+        let released_at = self.radial_position * e_r - s * u;
+        let low = released_at + lowest;
+        let free_path = low.y / theta.sin();
+        let predicted = low + free_path * u;
+        // With a run-up the particle starts farther up its path, carried until it reaches
+        // `released_at` at the end of the run-up.
+        let run_up = self.jet.as_ref().map_or(0.0, |j| j.run_up);
+        let centre = released_at - v_a * run_up * u;
+        let path = free_path + v_a * run_up;
         let time_to_contact = path / v_a;
-        let max_time = self.time.max_time.unwrap_or(1.5 * time_to_contact + 0.5e-6);
+        let max_time = self
+            .time
+            .max_time
+            .unwrap_or(run_up + 1.5 * free_path / v_a + 0.5e-6);
 
         let w = &self.workpiece;
         let k = self.resolution_scale;
@@ -952,6 +971,7 @@ impl AwjCase {
                 erosion: Erosion::default(),
                 mass_scaling: 1.0,
                 rigid: self.abrasive.rigid.then(Rigid::default),
+                held_until: (run_up > 0.0).then_some(run_up),
             }),
         ];
         let mut derived = Derived {
@@ -1072,6 +1092,7 @@ impl AwjCase {
             erosion: w.erosion,
             mass_scaling: 1.0,
             rigid: None,
+            held_until: None,
         });
         (body, wp_min.y)
     }
@@ -1101,10 +1122,13 @@ impl AwjCase {
         // Always reach past the particle's far side, with room for a kernel support.
         let extent = probe.nodes.iter().map(|p| p.length()).fold(0.0, f64::max);
         let behind_particle = (centre - front).dot(-u) + extent + 4.0 * spacing;
+        // The water that flows onto the plate during a run-up comes on top of the jet's
+        // length, so that at the release as much jet is left as without one.
+        let full = jet.length + v_w * jet.run_up;
         let length = if jet.trim {
-            jet.length.min(trim.max(behind_particle))
+            full.min(trim.max(behind_particle))
         } else {
-            jet.length
+            full
         };
         // A whole number of spacings: the lattice's layers are then exactly `spacing`
         // apart from the front, and a trimmed jet's particles are a subset of the full
@@ -1152,12 +1176,17 @@ mod tests {
         assert!((momentum_transfer_speed(0.2, 1000.0) - 612.1).abs() < 1e-9);
     }
 
+    /// The shipped reference case, `scenes/awj/default.ron`.
+    fn reference_case() -> AwjCase {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/awj/default.ron");
+        super::super::ron_options()
+            .from_str(&std::fs::read_to_string(path).unwrap())
+            .unwrap()
+    }
+
     #[test]
     fn every_shape_has_the_nominal_volume_within_one_percent_at_20_um() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/awj/default.ron");
-        let mut case: AwjCase = super::super::ron_options()
-            .from_str(&std::fs::read_to_string(path).unwrap())
-            .unwrap();
+        let mut case = reference_case();
         // docs/model.md's shape sizes: each has the 180 um sphere's volume.
         let shapes = [
             Shape::Sphere { diameter: None },
@@ -1185,6 +1214,38 @@ mod tests {
             assert!(error.abs() < 0.01, "{shape:?}: volume error {error}");
             assert!(q.min_jacobian_ratio > 0.2, "{shape:?}: {q:?}");
         }
+    }
+
+    /// A run-up T starts the particle v_p T farther up its path (held until T), adds T to
+    /// the maximum time and v_w T to the untrimmed jet; where it is released, the impact
+    /// point and everything else stay as without one.
+    #[test]
+    fn a_run_up_starts_the_particle_earlier_on_the_same_path() {
+        let mut case = reference_case();
+        case.impact_angle_deg = 60.0;
+        case.radial_position = 0.2e-3;
+        case.jet.as_mut().unwrap().trim = false;
+        let (_, without) = case.expand();
+        let t = 2e-6;
+        case.jet.as_mut().unwrap().run_up = t;
+        let (scene, with) = case.expand();
+        let (u, _, _) = case.frame();
+        let shift = with.particle_centre_m - without.particle_centre_m;
+        let v_a = with.abrasive_speed_m_s;
+        assert!((shift + v_a * t * u).length() < 1e-15, "{shift}");
+        assert!((with.max_time_s - without.max_time_s - t).abs() < 1e-18);
+        assert!((with.time_to_contact_s - without.time_to_contact_s - t).abs() < 1e-18);
+        assert!((with.path_length_m - without.path_length_m - v_a * t).abs() < 1e-15);
+        assert_eq!(with.predicted_impact_m, without.predicted_impact_m);
+        let jet = |d: &Derived| d.jet_length_m.unwrap();
+        let extra = jet(&with) - jet(&without);
+        // Both lengths are whole spacings.
+        assert!((extra - with.jet_speed_m_s * t).abs() <= 18e-6, "{extra}");
+        let held = scene.bodies.iter().find_map(|b| match b {
+            Body::Solid(s) if s.name == "abrasive" => Some(s.held_until),
+            _ => None,
+        });
+        assert_eq!(held, Some(Some(t)));
     }
 
     #[test]

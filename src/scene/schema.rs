@@ -564,6 +564,13 @@ pub struct SolidBody {
     /// step. Default none (a deformable body). See `docs/scenes.md`.
     #[serde(default)]
     pub rigid: Option<Rigid>,
+    /// Hold the body on its initial velocity until this time (s), then release it: until
+    /// then it moves as one piece at `velocity` whatever the forces on it, its elements are
+    /// not updated and set no time step (so a held particle does not hold the step of the
+    /// rest of the scene down). Default none (free from the start). The AWJ case's jet
+    /// run-up uses it.
+    #[serde(default)]
+    pub held_until: Option<f64>,
 }
 
 /// A rigid body's constraints and initial spin. The mesh's own symmetry planes (and the

@@ -455,6 +455,14 @@ fn insert_run_resources(world: &mut World, scene: &Scene) {
         fixed_dt_s: scene.time.fixed_dt,
         allow_unstable: scene.time.allow_unstable_dt,
         end_time_s: Some(scene.time.end_time),
+        land_on_s: scene
+            .bodies
+            .iter()
+            .filter_map(|b| match b {
+                schema::Body::Solid(s) => s.held_until,
+                schema::Body::Fluid(_) => None,
+            })
+            .collect(),
     });
     world.insert_resource(DiagnosticsConfig {
         energy_error_limit: scene.diagnostics.energy_error_limit,
@@ -1016,6 +1024,9 @@ fn spawn_solid(
     }
     if let Some(motion) = motion {
         ws.make_rigid(body_slot, motion);
+    }
+    if let Some(until) = body.held_until {
+        ws.hold(body_slot, until, velocity);
     }
     for (i, &e) in node_entities.iter().enumerate() {
         if loads[i] != DVec3::ZERO {

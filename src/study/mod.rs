@@ -120,6 +120,8 @@ pub enum Param {
     /// material's `yield_stress`, `hardening`, `hardening_exponent` and
     /// `strain_rate_coefficient`.
     WorkpieceStrength(f64, f64, f64, f64),
+    /// The jet's run-up (s) before the particle is free (`jet.run_up`).
+    RunUp(f64),
 }
 
 /// The levels of one parameter.
@@ -161,6 +163,8 @@ pub enum Levels {
     VariableSmoothing(Vec<bool>),
     /// Levels of [`Param::WorkpieceStrength`].
     WorkpieceStrength(Vec<(f64, f64, f64, f64)>),
+    /// Levels of [`Param::RunUp`].
+    RunUp(Vec<f64>),
 }
 
 /// Which parameter (chart axes, series and filters).
@@ -202,6 +206,8 @@ pub enum ParamKind {
     VariableSmoothing,
     /// [`Param::WorkpieceStrength`].
     WorkpieceStrength,
+    /// [`Param::RunUp`].
+    RunUp,
 }
 
 /// A measured figure of a case.
@@ -269,6 +275,7 @@ impl Levels {
             Levels::ErodeInverted(v) => v.iter().map(|x| Param::ErodeInverted(*x)).collect(),
             Levels::JetTrim(v) => v.iter().map(|x| Param::JetTrim(*x)).collect(),
             Levels::TensionCutoff(v) => v.iter().map(|x| Param::TensionCutoff(*x)).collect(),
+            Levels::RunUp(v) => v.iter().map(|x| Param::RunUp(*x)).collect(),
             Levels::ViscositySwitch(v) => v.iter().map(|x| Param::ViscositySwitch(*x)).collect(),
             Levels::VariableSmoothing(v) => {
                 v.iter().map(|x| Param::VariableSmoothing(*x)).collect()
@@ -307,6 +314,7 @@ impl Param {
             Param::ViscositySwitch(_) => ParamKind::ViscositySwitch,
             Param::VariableSmoothing(_) => ParamKind::VariableSmoothing,
             Param::WorkpieceStrength(..) => ParamKind::WorkpieceStrength,
+            Param::RunUp(_) => ParamKind::RunUp,
         }
     }
 
@@ -342,6 +350,10 @@ impl Param {
                 Some(jet) => jet.trim = on,
                 None => return Err("JetTrim needs a jet in the base case".into()),
             },
+            Param::RunUp(t) => match &mut case.jet {
+                Some(jet) => jet.run_up = t,
+                None => return Err("RunUp needs a jet in the base case".into()),
+            },
             Param::TensionCutoff(v) => *water_min_pressure(case)? = Some(v),
             Param::ViscositySwitch(on) => {
                 case.sph.artificial_viscosity.switch = if on {
@@ -375,7 +387,8 @@ impl Param {
             | Param::TriaxialityCutoff(v)
             | Param::Friction(v)
             | Param::PenaltyScale(v)
-            | Param::TensionCutoff(v) => Value::Number(v),
+            | Param::TensionCutoff(v)
+            | Param::RunUp(v) => Value::Number(v),
             Param::ErodeInverted(on) => erode_inverted_value(on),
             Param::JetTrim(on) => jet_trim_value(on),
             Param::ViscositySwitch(on) => viscosity_switch_value(on),
@@ -405,6 +418,7 @@ impl Param {
             Param::ErodeInverted(on) => if on { "inv_erode" } else { "inv_stop" }.into(),
             Param::JetTrim(on) => if on { "trim" } else { "untrimmed" }.into(),
             Param::TensionCutoff(v) => format!("pmin{}MPa", num(v * 1e-6)),
+            Param::RunUp(v) => format!("runup{}us", num(v * 1e6)),
             Param::ViscositySwitch(on) => if on { "switch" } else { "alpha_const" }.into(),
             Param::VariableSmoothing(on) => if on { "h_var" } else { "h_const" }.into(),
             Param::WorkpieceStrength(a, b, n, c) => format!(
@@ -488,6 +502,7 @@ pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
         ParamKind::TensionCutoff => {
             Value::Number(water_min_pressure_of(case).flatten().unwrap_or(f64::NAN))
         }
+        ParamKind::RunUp => Value::Number(case.jet.as_ref().map_or(f64::NAN, |j| j.run_up)),
         ParamKind::ViscositySwitch => {
             viscosity_switch_value(case.sph.artificial_viscosity.switch.is_some())
         }

@@ -571,6 +571,7 @@ fn param_symbol(k: ParamKind) -> &'static str {
         ParamKind::Friction => "mu",
         ParamKind::PenaltyScale => "penalty",
         ParamKind::TensionCutoff => "p_min",
+        ParamKind::RunUp => "run-up",
         ParamKind::ErodeInverted
         | ParamKind::JetTrim
         | ParamKind::ViscositySwitch
@@ -600,6 +601,7 @@ fn param_label(k: ParamKind) -> &'static str {
         ParamKind::ViscositySwitch => "artificial viscosity",
         ParamKind::VariableSmoothing => "smoothing length",
         ParamKind::WorkpieceStrength => "workpiece Johnson-Cook strength",
+        ParamKind::RunUp => "jet run-up (s)",
     }
 }
 
@@ -714,7 +716,7 @@ fn caption(chart: &Chart, all: &[(&Case, CaseResult)]) -> String {
     )
 }
 
-const COLUMNS: [ParamKind; 18] = [
+const COLUMNS: [ParamKind; 19] = [
     ParamKind::VerticalDistance,
     ParamKind::RadialPosition,
     ParamKind::ImpactAngle,
@@ -733,6 +735,7 @@ const COLUMNS: [ParamKind; 18] = [
     ParamKind::ViscositySwitch,
     ParamKind::VariableSmoothing,
     ParamKind::WorkpieceStrength,
+    ParamKind::RunUp,
 ];
 
 /// A parameter's column in the results table (SI units in the name).
@@ -756,6 +759,7 @@ fn column_name(k: ParamKind) -> &'static str {
         ParamKind::ViscositySwitch => "viscosity_switch",
         ParamKind::VariableSmoothing => "variable_smoothing",
         ParamKind::WorkpieceStrength => "workpiece_strength",
+        ParamKind::RunUp => "jet_run_up_s",
     }
 }
 
@@ -852,8 +856,12 @@ mod tests {
         ))
         .unwrap();
         let older = older.trim();
-        assert!(key.contains("JohnsonCook((density:") && key.contains(",steady:false)"));
-        assert!(older.contains("JohnsonCook(density:") && !older.contains("steady"));
+        assert!(key.contains("JohnsonCook((density:") && key.contains(",steady:false,run_up:0.0)"));
+        assert!(
+            older.contains("JohnsonCook(density:")
+                && !older.contains("steady")
+                && !older.contains("run_up")
+        );
         assert!(same_case(older, &key));
         // Another value of a setting is another case, in either form.
         assert!(!same_case(

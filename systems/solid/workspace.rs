@@ -13,7 +13,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::{hex8, rigid};
+use super::{hex8, hold, rigid};
 use crate::components::*;
 use crate::materials::MaterialTable;
 use crate::parallel::REDUCE_CHUNK;
@@ -184,6 +184,8 @@ pub struct SolidBody {
     /// Index into [`SolidWorkspace::rigid`] for a rigid body: its elements are not updated
     /// and its nodes follow the rigid motion ([`rigid`]).
     pub rigid: Option<usize>,
+    /// Held on its initial velocity until a release time ([`hold`]).
+    pub hold: Option<hold::Hold>,
 }
 
 /// Node-to-element incidence in compressed rows: node n's elements are
@@ -583,6 +585,7 @@ impl SolidWorkspace {
             erosion: options.erosion,
             mass_scaling: options.mass_scaling,
             rigid: None,
+            hold: None,
         });
         self.incidence = Incidence::build(self.node_count(), &self.connectivity);
         // A face is shared when another element around its lowest-numbered node holds all
@@ -617,6 +620,11 @@ impl SolidWorkspace {
         motion.body = body;
         self.bodies[body].rigid = Some(self.rigid.len());
         self.rigid.push(motion);
+    }
+
+    /// Holds `body` at `velocity_m_s` until `until_s` ([`hold`]).
+    pub fn hold(&mut self, body: usize, until_s: f64, velocity_m_s: DVec3) {
+        self.bodies[body].hold = Some(hold::Hold::new(until_s, velocity_m_s));
     }
 
     /// Marks the exterior faces of `body` whose four nodes lie on the plane
@@ -690,8 +698,9 @@ impl SolidWorkspace {
         let connectivity = &self.connectivity;
         let mut sums = Vec::with_capacity(self.bodies.len());
         for body in &self.bodies {
-            if body.rigid.is_some() {
-                // No stress, no forces, no time step: the corner forces stay zero.
+            if body.rigid.is_some() || hold::Hold::velocity(&body.hold).is_some() {
+                // No stress, no forces, no time step: the corner forces stay zero (a held
+                // body's elements have been skipped since the start, so theirs are zero).
                 sums.push(ElementSums::default());
                 continue;
             }
@@ -875,7 +884,8 @@ impl SolidWorkspace {
         let mut sums = Vec::with_capacity(self.bodies.len());
         for body in &self.bodies {
             let r = body.nodes.start as usize..body.nodes.end as usize;
-            if let Some(k) = body.rigid {
+            let held = hold::Hold::velocity(&body.hold);
+            if let (Some(k), None) = (body.rigid, held) {
                 sums.push(self.rigid[k].step(
                     dt,
                     dt_prev,
@@ -911,10 +921,11 @@ impl SolidWorkspace {
                         };
                         let mut reaction = DVec3::ZERO;
                         for axis in 0..3 {
-                            let vp = match constraint[i].0[axis] {
-                                Dof::Free => continue,
-                                Dof::Velocity(vp) => vp,
-                                Dof::StrainRate(rate) => rate * x[k].0[axis],
+                            let vp = match (constraint[i].0[axis], held) {
+                                (Dof::Free, Some(h)) => h[axis],
+                                (Dof::Free, None) => continue,
+                                (Dof::Velocity(vp), _) => vp,
+                                (Dof::StrainRate(rate), _) => rate * x[k].0[axis],
                             };
                             if dt_avg > 0.0 {
                                 reaction[axis] = m * (vp - new[axis]) / dt_avg;
@@ -948,6 +959,10 @@ impl SolidWorkspace {
                     .into_iter()
                     .fold(NodeSums::default(), NodeSums::combine),
             );
+            if let (Some(k), Some(h)) = (body.rigid, held) {
+                // The nodes moved with the hold: the rigid motion goes along (no turn).
+                self.rigid[k].centre_m += dt * h;
+            }
         }
         sums
     }

@@ -71,6 +71,17 @@ pub(super) fn check_bodies(c: &mut Checker, scene: &Scene) {
                 format!("mass scaling must be at least 1, got {}", b.mass_scaling),
             );
         }
+        if let Some(t) = b.held_until {
+            c.positive(p.field("held_until"), "release time (s)", t);
+            if let Some(rigid) = &b.rigid
+                && rigid.angular_velocity != (0.0, 0.0, 0.0)
+            {
+                c.fail(
+                    p.field("held_until"),
+                    "a held body moves without turning until its release; give a spinning rigid body no held_until (or no angular_velocity)",
+                );
+            }
+        }
         let ep = p.field("erosion");
         if let Some(f) = b.erosion.min_time_step {
             c.positive(ep.field("min_time_step"), "erosion time-step floor (s)", f);
