@@ -47,13 +47,17 @@ fn rust_files(path: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
-/// The code of a Rust source without its line comments (doc comments included) and without
-/// whitespace, so rewording a comment or reformatting changes nothing. (A `//` inside a
-/// string literal also ends the line's code here: that only makes the fingerprint blind to
-/// the rest of such a string, a message text.)
+/// The code of a Rust source without its line comments (doc comments included), without
+/// whitespace and without its unit tests (a top-level `#[cfg(test)] mod tests` and all
+/// after it), so rewording a comment, reformatting or editing a test changes nothing. (A
+/// `//` inside a string literal also ends the line's code here: that only makes the
+/// fingerprint blind to the rest of such a string, a message text.)
 fn code_only(source: &str) -> String {
-    source
-        .lines()
+    let code = match source.find("\n#[cfg(test)]\nmod tests") {
+        Some(at) => &source[..at],
+        None => source,
+    };
+    code.lines()
         .map(|line| line.split("//").next().unwrap_or_default())
         .flat_map(|code| code.chars().filter(|c| !c.is_whitespace()))
         .collect()

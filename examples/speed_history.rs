@@ -16,8 +16,8 @@
 //! at `t = d / (c0 - v_w + v_p)`. The table gives that time for each case.
 //!
 //! A case with a jet run-up (`jet.run_up`, its recording has a `released` event at T) is
-//! drawn against the time since its release, so that it lines up with the others at the
-//! same distance; its particle starts `v_p T` higher and the shock meets it at
+//! drawn against the time since its release (from half a microsecond before it), so that
+//! it lines up with the others at the same distance; its particle starts `v_p T` higher and the shock meets it at
 //! `(d + v_p T) / (c0 - v_w + v_p)`, before its release when `T > d / (c0 - v_w)`.
 
 use std::path::PathBuf;
@@ -55,6 +55,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let b = s.bodies.iter().find(|b| b.name == "abrasive")?;
                 Some((s.time_s - run_up_s, -b.velocity_m_s[1]))
             })
+            // Of the hold, only its last half microsecond: its speed is constant.
+            .filter(|(t, _)| *t >= -0.5e-6)
             .collect();
         for (t, v) in &points {
             csv.push_str(&format!("{label},{:e},{t:e},{v:.2}\n", run_up_s));

@@ -72,6 +72,7 @@ impl LineChart {
         &self,
         area: &DrawingArea<DB, Shift>,
         x: X,
+        x_span: f64,
         y: std::ops::Range<f64>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
     where
@@ -88,7 +89,7 @@ impl LineChart {
             .configure_mesh()
             .x_desc(pretty(&self.x_label))
             .y_desc(pretty(&self.y_label))
-            .x_label_formatter(&|v| tick_label(*v))
+            .x_label_formatter(&|v| tick_label(snap(*v, x_span)))
             .y_label_formatter(&|v| tick_label(snap(*v, span)))
             .label_style((SANS, 13))
             .axis_desc_style((SANS, 14))
@@ -187,10 +188,11 @@ impl Picture for LineChart {
                 .flat_map(|e| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(e)))
                 .filter(|v| *v >= a && *v <= b)
                 .collect();
-            self.plot(&plot, (a..b).log_scale().with_key_points(keys), y0..y1)?;
+            // On a log axis no tick is a round-off away from zero.
+            self.plot(&plot, (a..b).log_scale().with_key_points(keys), 0.0, y0..y1)?;
         } else {
             let pad = if x1 > x0 { 0.04 * (x1 - x0) } else { 0.5 };
-            self.plot(&plot, (x0 - pad)..(x1 + pad), y0..y1)?;
+            self.plot(&plot, (x0 - pad)..(x1 + pad), x1 - x0 + 2.0 * pad, y0..y1)?;
         }
         for (i, (name, _)) in self.series.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
