@@ -91,6 +91,10 @@ fn is_number(t: &str) -> bool {
 fn mutate(src: &str, rng: &mut Rng) -> String {
     let tokens = token_starts(src);
     let mut s = src.to_string();
+    if tokens.is_empty() {
+        // An earlier mutation cut the text to nothing (or to whitespace): nothing to change.
+        return s;
+    }
     match rng.below(6) {
         // A number replaced by an edge value.
         0 | 1 => {
