@@ -31,7 +31,7 @@ pub struct TimeStepControl {
     pub allow_unstable: bool,
     /// End of the run (s): the last step is shortened to land on it.
     pub end_time_s: Option<f64>,
-    /// Times a step ends on exactly (s), as on the end time: the releases of held bodies
+    /// Times a step ends on exactly (s), besides the end time: the releases of held bodies
     /// ([`crate::solid::hold`]), so that a hold lasts what the scene says, not to the next
     /// step's start.
     pub land_on_s: Vec<f64>,

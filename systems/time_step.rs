@@ -79,18 +79,20 @@ pub fn choose_time_step(
         Some(dt) => dt,
         None => control.safety_factor * limit.stable_dt_s,
     };
-    // Land the last step on the end time (unless that would leave a sliver to the end).
-    let dt = match control.end_time_s {
-        Some(end) if clock.time_s + dt > end && end - clock.time_s > 1e-3 * dt => {
-            end - clock.time_s
-        }
-        _ => dt,
-    };
+    // Land a step on the end time and on each time of `land_on_s` that it would pass
+    // (unless that would leave a sliver to it).
+    let now = clock.time_s;
     let dt = control
-        .land_on_s
+        .end_time_s
         .iter()
-        .filter(|&&t| clock.time_s < t && clock.time_s + dt > t && t - clock.time_s > 1e-3 * dt)
-        .fold(dt, |dt, &t| dt.min(t - clock.time_s));
+        .chain(&control.land_on_s)
+        .fold(dt, |dt, &t| {
+            if now + dt > t && t - now > 1e-3 * dt {
+                t - now
+            } else {
+                dt
+            }
+        });
     clock.dt_s = dt;
     limits.governing = Some(limit);
 }
