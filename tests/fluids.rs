@@ -1,4 +1,4 @@
-//! VALIDATION F1-F5 (docs/validation.md) and the SPH failure modes, through the
+//! VALIDATION F1-F8 (docs/validation.md) and the SPH failure modes, through the
 //! shipped scene files.
 
 use crate::common::*;
@@ -288,6 +288,105 @@ fn f7_steady_jet_holds_the_momentum_flux() {
     });
     assert!(hi / lo - 1.0 < 0.05, "particle count drifts: {counts:?}");
     assert!(results.max_abs_energy_balance_error < 0.01);
+}
+
+/// The wall speed over the jet speed, q, at distance `x` from the axis of a planar jet of
+/// width `b` on a wall (inviscid, incompressible; VALIDATION F8): the inverse of the
+/// free-streamline solution `x(q) = (2 b / pi) (artanh q + arctan q)`, by bisection.
+fn planar_jet_wall_speed(x: f64, b: f64) -> f64 {
+    let x_of = |q: f64| 2.0 * b / std::f64::consts::PI * (q.atanh() + q.atan());
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if x_of(mid) < x {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The free-streamline solution's mean wall pressure over `x0..x1`, over 1/2 rho v^2: the
+/// pressure `1 - q^2` integrates in closed form, `int_0^x (1 - q^2) dx = (4 b / pi) arctan q`
+/// (with `dx/dq = (4 b / pi) / (1 - q^4)`).
+fn planar_jet_mean_pressure(x0: f64, x1: f64, b: f64) -> f64 {
+    let integral = |x: f64| 4.0 * b / std::f64::consts::PI * planar_jet_wall_speed(x, b).atan();
+    (integral(x1) - integral(x0)) / (x1 - x0)
+}
+
+/// F8: a planar water jet (a sheet B = 1.02 mm wide, periodic along z) at 100 m/s on a rigid
+/// free-slip plate, against the free-streamline solution of the two-dimensional jet on a wall
+/// (Milne-Thomson, Theoretical Hydrodynamics, 1968, ch. 11): the wall pressure at every
+/// distance from the axis, not only at the stagnation point. The reference is exact for
+/// inviscid incompressible flow; here the Reynolds number v B / nu is 9e4 and the Mach number
+/// 0.07 (the compressible stagnation pressure is 0.12% above 1/2 rho v^2), so its own error
+/// is far inside the tolerance, F5's 5% of the stagnation pressure, held at every bin pair
+/// (two spacings, 170 um) out to 2 B from the axis. The plate's force per unit length must be
+/// the momentum flux rho v^2 B within F5's 5%. Time-mean over 60-150 us (the film reaches the
+/// outlets 3 mm away by 30 us). Measured (12 particles across, 110 s on two cores): worst bin
+/// pair -3.3% of 1/2 rho v^2 (the core 2-3% low, the flanks up to 2% high), force +0.6%. At
+/// 24 across (546 s; not a test): the core +2.1%, the flanks within 0.9%, force +0.1%. The same sheet at
+/// 720.4 m/s (Mach 0.5, where the incompressible reference no longer holds; 8-25 us): within
+/// 6% of 1/2 rho v^2 everywhere, the axis 1.3% above.
+#[test]
+fn f8_planar_jet_wall_pressure_follows_the_free_streamline_solution() {
+    let scene = load_scene("validation/f8_planar_jet_on_plate.ron", &[]);
+    let (rho0, v, b, period_z) = (1000.0, 100.0, 1.02e-3, 0.68e-3);
+    let p0 = 0.5 * rho0 * v * v;
+    let (results, file) = run(scene, "f8_planar_jet");
+    assert_eq!(results.status, "completed", "{}", results.reason);
+    let (t0, t1) = (60e-6, 150.1e-6);
+    let window: Vec<_> = file
+        .stats
+        .iter()
+        .filter(|s| s.time_s >= t0 && s.time_s < t1)
+        .collect();
+    // Force (N) on each pair of bins by distance from the axis, summed over the steps. The
+    // sheet's half lies at x >= 0; a bin at -x is folded onto +x. Bins along z are summed:
+    // particles drift along the periodic axis, so they are not all in the first period.
+    let mut force_by_pair = std::collections::BTreeMap::<usize, f64>::new();
+    let mut bin_m = 0.0;
+    for s in &window {
+        let bins = s.walls[0].pressure.as_ref().expect("F8 bins the plate");
+        bin_m = bins.bin_m;
+        for k in 0..bins.i.len() {
+            let x = bins.origin_m[0]
+                + (bins.i[k] as f64 + 0.5) * bin_m * bins.u_axis[0]
+                + (bins.j[k] as f64 + 0.5) * bin_m * bins.v_axis[0];
+            let pair = (x.abs() / (2.0 * bin_m)) as usize;
+            *force_by_pair.entry(pair).or_insert(0.0) += bins.pressure_pa[k] * bin_m * bin_m;
+        }
+    }
+    let pair_width = 2.0 * bin_m;
+    let steps = window.len() as f64;
+    let mut worst = (0.0f64, 0.0);
+    let mut line = Vec::new();
+    for (&pair, &force) in &force_by_pair {
+        let (x0, x1) = (pair as f64 * pair_width, (pair + 1) as f64 * pair_width);
+        if x1 > 2.0 * b + 1e-12 {
+            continue;
+        }
+        let measured = force / (steps * period_z * pair_width) / p0;
+        let exact = planar_jet_mean_pressure(x0, x1, b);
+        line.push(format!("{:.2}: {measured:.3} ({exact:.3})", x1 / b));
+        if (measured - exact).abs() > worst.0.abs() {
+            worst = (measured - exact, x1 / b);
+        }
+    }
+    let force_per_m = mean_over(&file, t0, t1, |s| s.walls[0].normal_force_n) / period_z;
+    let flux_per_m = rho0 * v * v * b / 2.0;
+    println!(
+        "F8 planar jet at {v} m/s: wall pressure over 1/2 rho v^2 by bin pair (outer edge x/B: kerf (exact)) {}; worst {:+.4} at x/B {:.2}; force per metre {force_per_m:.1} N/m vs rho v^2 B/2 {flux_per_m:.1} ({:+.2}%); energy balance {:.3}%",
+        line.join(", "),
+        worst.0,
+        worst.1,
+        100.0 * rel(force_per_m, flux_per_m),
+        100.0 * results.max_abs_energy_balance_error
+    );
+    assert!(line.len() >= 10, "bins out to 2 B: {line:?}");
+    assert!(worst.0.abs() < 0.05, "worst bin pair {worst:?}");
+    assert!(rel(force_per_m, flux_per_m).abs() < 0.05);
 }
 
 /// Poiseuille start-up solution (VALIDATION F3): the steady parabola less its decaying
