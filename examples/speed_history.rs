@@ -3,16 +3,17 @@
 //!
 //! ```sh
 //! cargo run --release --example speed_history -- docs/study/speed_history \
-//!     0.5=docs/study/cases/g1_d0.5mm_rp0mm.mcap 1.5=docs/study/cases/g1_d1.5mm_rp0mm.mcap
+//!     docs/study/cases/g1_d0.5mm_rp0mm.mcap docs/study/cases/g1_d1.5mm_rp0mm.mcap
 //! ```
-//! Each argument is `D=FILE.mcap`, D the case's vertical distance in mm. Writes
-//! `<out>.png` and `<out>.csv` (time since the particle's release, speed along -y of the
-//! body `abrasive`, per case).
+//! Each argument is the recording of an AWJ case; its vertical distance d, jet speed,
+//! particle speed and water sound speed are read from the case the recording carries.
+//! Writes `<out>.png` and `<out>.csv` (time since the particle's release, speed along -y of
+//! the body `abrasive`, per case).
 //!
 //! Why the shock: the jet's front starts at the plate (docs/model.md), so at t = 0 the
 //! water column strikes it as a water hammer. The shock runs up the jet at `c0 - v_w` in
-//! the lab frame (c0 1450 m/s: `S = 0`, so the shock speed is the sound speed; v_w the jet
-//! speed) and meets the particle's lowest point, `d` above the plate and closing at `v_p`,
+//! the lab frame (the reference water's `S = 0`: the shock speed is the sound speed; v_w the
+//! jet speed) and meets the particle's lowest point, `d` above the plate and closing at `v_p`,
 //! at `t = d / (c0 - v_w + v_p)`. The table gives that time for each case.
 //!
 //! A case with a jet run-up (`jet.run_up`, its recording has a `released` event at T) is
@@ -25,24 +26,33 @@ use std::path::PathBuf;
 mod common;
 
 use kerf::record::reader::RunFile;
-
-/// The reference case's water sound speed, jet speed and particle speed (m/s).
-const SOUND_SPEED_M_S: f64 = 1450.0;
-const JET_SPEED_M_S: f64 = 720.4;
-const PARTICLE_SPEED_M_S: f64 = 638.3;
+use kerf::scene::SceneFile;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let out = PathBuf::from(
         args.next()
-            .ok_or("usage: speed_history OUT D_MM=FILE.mcap ...")?,
+            .ok_or("usage: speed_history OUT FILE.mcap ...")?,
     );
     let mut series = Vec::new();
     let mut csv = String::from("vertical_distance_mm,run_up_s,time_since_release_s,speed_m_s\n");
-    for arg in args {
-        let (label, file) = arg.split_once('=').ok_or("arguments are D_MM=FILE.mcap")?;
-        let d_mm: f64 = label.parse()?;
-        let run = RunFile::open(file)?;
+    for file in args {
+        let run = RunFile::open(&file)?;
+        let source = run
+            .scene_source
+            .clone()
+            .ok_or(format!("{file}: the recording carries no scene"))?;
+        let scene = SceneFile::parse(&file, source)?;
+        let (case, _) = scene
+            .awj
+            .as_ref()
+            .ok_or(format!("{file}: not the recording of an AWJ case"))?;
+        let (_, sound_speed) = case
+            .water()
+            .ok_or(format!("{file}: the case has no water"))?;
+        let (jet_speed, particle_speed) = (case.jet_speed(), case.abrasive_speed());
+        let d_m = case.vertical_distance;
+        let label = format!("{}", d_m * 1e3);
         let run_up_s = run
             .events
             .iter()
@@ -61,8 +71,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for (t, v) in &points {
             csv.push_str(&format!("{label},{:e},{t:e},{v:.2}\n", run_up_s));
         }
-        let closing = SOUND_SPEED_M_S - JET_SPEED_M_S + PARTICLE_SPEED_M_S;
-        let shock_s = (d_mm * 1e-3 + PARTICLE_SPEED_M_S * run_up_s) / closing - run_up_s;
+        let closing = sound_speed - jet_speed + particle_speed;
+        let shock_s = (d_m + particle_speed * run_up_s) / closing - run_up_s;
         let name = if run_up_s > 0.0 {
             format!("d {label} mm, run-up {:.1} us", run_up_s * 1e6)
         } else {

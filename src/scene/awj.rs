@@ -416,7 +416,7 @@ fn tuple(v: DVec3) -> Vec3 {
 impl AwjCase {
     /// Density and sound speed of the water: the jet's material, or (no jet) the file's
     /// first fluid, which Bernoulli still needs.
-    fn water(&self) -> Option<(f64, f64)> {
+    pub fn water(&self) -> Option<(f64, f64)> {
         let fluid = |m: &Material| match m {
             Material::Fluid { density, eos, .. } => Some((
                 *density,
