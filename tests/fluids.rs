@@ -343,8 +343,9 @@ fn f8_planar_jet_wall_pressure_follows_the_free_streamline_solution() {
         .filter(|s| s.time_s >= t0 && s.time_s < t1)
         .collect();
     // Force (N) on each pair of bins by distance from the axis, summed over the steps. The
-    // sheet's half lies at x >= 0; a bin at -x is folded onto +x. Bins along z are summed:
-    // particles drift along the periodic axis, so they are not all in the first period.
+    // sheet's half lies at x >= 0; a bin at -x is folded onto +x. Bins along z are summed,
+    // beyond the period too: a pair across the periodic face is booked about its midpoint,
+    // which can lie outside the period.
     let mut force_by_pair = std::collections::BTreeMap::<usize, f64>::new();
     let mut bin_m = 0.0;
     for s in &window {
