@@ -171,6 +171,18 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
         "memory: about {} resident at the peak{free}",
         bytes(sim.memory_estimate())
     );
+    // The estimate prices the particles as spawned; what an inlet feeds in before the
+    // outlets take it out depends on the flow, so it is said rather than guessed.
+    for body in &sim.scene().scene.bodies {
+        if let crate::scene::schema::Body::Fluid(f) = body
+            && f.inflow.is_some()
+        {
+            println!(
+                "  fluid '{}' is fed by an inlet: the estimate counts its particles at the start; the water fed in until the outlets take it out comes on top",
+                f.name
+            );
+        }
+    }
     let report = sim.schedule_report()?;
     println!("schedule ({} threads):", sim.threads());
     for (stage, systems) in &report.stages {
