@@ -331,8 +331,20 @@ fn planar_jet_mean_pressure(x0: f64, x1: f64, b: f64) -> f64 {
 /// 6% of 1/2 rho v^2 everywhere, the axis 1.3% above.
 #[test]
 fn f8_planar_jet_wall_pressure_follows_the_free_streamline_solution() {
+    use kerf::scene::schema::{Body, FluidShape, Material};
     let scene = load_scene("validation/f8_planar_jet_on_plate.ron", &[]);
-    let (rho0, v, b, period_z) = (1000.0, 100.0, 1.02e-3, 0.68e-3);
+    // The sheet's density, speed, width and period, as the scene says them.
+    let Body::Fluid(sheet) = &scene.scene.bodies[0] else {
+        panic!("F8's first body is the sheet")
+    };
+    let Material::Fluid { density: rho0, .. } = scene.scene.materials[&sheet.material] else {
+        panic!("the sheet is a fluid")
+    };
+    let FluidShape::Box { min, max } = sheet.shape else {
+        panic!("the sheet is a box")
+    };
+    let (v, b) = (-sheet.velocity.1, max.0 - min.0);
+    let period_z = scene.scene.periodic[0].max - scene.scene.periodic[0].min;
     let p0 = 0.5 * rho0 * v * v;
     let (results, file) = run(scene, "f8_planar_jet");
     assert_eq!(results.status, "completed", "{}", results.reason);
