@@ -584,6 +584,78 @@ fn planar_jet_nodal_profile(
     }
 }
 
+/// The two rungs of the FE-plate ladders (F8's and F9's scenes share their spacing, cell and
+/// snapshot lines): 12 particles across on 170 um cells (the shipped scenes), then 24 across
+/// on 85 um cells; two particle spacings per cell each.
+fn fe_plate_rungs() -> [(&'static str, Vec<(&'static str, &'static str)>); 2] {
+    [
+        ("12 across, 170 um cells", vec![]),
+        (
+            "24 across, 85 um cells",
+            vec![
+                ("spacing: 85e-6,", "spacing: 42.5e-6,"),
+                ("element_size: 170e-6", "element_size: 85e-6"),
+                ("snapshot_every: 100,", "snapshot_every: 200,"),
+            ],
+        ),
+    ]
+}
+
+/// The cell size (m) of a scene's first body, a box plate.
+fn plate_cell_m(scene: &kerf::scene::SceneFile) -> f64 {
+    use kerf::scene::schema::{Body, Mesh};
+    let Body::Solid(plate) = &scene.scene.bodies[0] else {
+        panic!("the first body is the plate")
+    };
+    let Mesh::Box { element_size, .. } = &plate.mesh else {
+        panic!("the plate is a box")
+    };
+    *element_size
+}
+
+/// A nodal profile of (position, measured, reference) over `unit`: the largest difference
+/// with its position, and the profile as text (`position: measured (reference)`).
+fn nodal_profile_summary(profile: &[(f64, f64, f64)], unit: f64) -> ((f64, f64), String) {
+    let worst = profile
+        .iter()
+        .map(|(x, m, e)| (m - e, x / unit))
+        .fold(
+            (0.0f64, 0.0),
+            |w, d| if d.0.abs() > w.0.abs() { d } else { w },
+        );
+    let text = profile
+        .iter()
+        .map(|(x, m, e)| format!("{:.2}: {m:.3} ({e:.3})", x / unit))
+        .collect::<Vec<_>>()
+        .join(", ");
+    (worst, text)
+}
+
+/// What an FE-plate rung misses: a node beyond F5's 5% of 1/2 rho v^2, the nodal sums
+/// beyond C2's 1% of the plate force, the force beyond 5% of the momentum flux.
+fn fe_plate_misses(
+    label: &str,
+    (worst, at): (f64, f64),
+    position: &str,
+    worst_sum_error: f64,
+    force_error: f64,
+) -> Vec<String> {
+    let mut misses = Vec::new();
+    if worst.abs() >= 0.05 {
+        misses.push(format!("{label}: {worst:+.4} at {position} {at:.2}"));
+    }
+    if worst_sum_error >= 0.01 {
+        misses.push(format!(
+            "{label}: nodal sums {:.3}%",
+            100.0 * worst_sum_error
+        ));
+    }
+    if force_error.abs() >= 0.05 {
+        misses.push(format!("{label}: force {:+.2}%", 100.0 * force_error));
+    }
+    misses
+}
+
 /// F8 on a deformable plate (issue 17 item 2, the FE plate): the planar jet of F8 (a sheet
 /// B = 1.02 mm wide, periodic along z, 100 m/s) on an elastic aluminium plate, its water
 /// pressure read at the top nodes, against the free-streamline solution (Milne-Thomson,
@@ -607,18 +679,7 @@ fn planar_jet_nodal_profile(
 #[test]
 #[ignore = "about 25 minutes (docs/validation.md, F8)"]
 fn f8_planar_jet_wall_pressure_on_an_fe_plate() {
-    use kerf::scene::schema::Body;
-    let rungs = [
-        ("12 across, 170 um cells", vec![]),
-        (
-            "24 across, 85 um cells",
-            vec![
-                ("spacing: 85e-6,", "spacing: 42.5e-6,"),
-                ("element_size: 170e-6", "element_size: 85e-6"),
-                ("snapshot_every: 100,", "snapshot_every: 200,"),
-            ],
-        ),
-    ];
+    let rungs = fe_plate_rungs();
     let mut misses = Vec::new();
     let finest = rungs.len() - 1;
     for (rung, (label, edits)) in rungs.into_iter().enumerate() {
@@ -630,33 +691,15 @@ fn f8_planar_jet_wall_pressure_on_an_fe_plate() {
             sheet.width_m,
             sheet.period_m,
         );
-        let Body::Solid(plate) = &scene.scene.bodies[0] else {
-            panic!("F8's first body is the plate")
-        };
-        let kerf::scene::schema::Mesh::Box { element_size, .. } = &plate.mesh else {
-            panic!("the plate is a box")
-        };
-        let h = *element_size;
+        let h = plate_cell_m(&scene);
         let p0 = 0.5 * rho0 * v * v;
         let (results, file) = run(scene, "f8_fe_plate");
         assert_eq!(results.status, "completed", "{}", results.reason);
         let prof = planar_jet_nodal_profile(&file, h, (b, period, p0), (60e-6, 150.1e-6), 2.0 * b);
-        let worst =
-            prof.lines
-                .iter()
-                .map(|(x, m, e)| (m - e, x / b))
-                .fold(
-                    (0.0f64, 0.0),
-                    |w, d| if d.0.abs() > w.0.abs() { d } else { w },
-                );
+        let (worst, text) = nodal_profile_summary(&prof.lines, b);
         let flux_per_m = rho0 * v * v * b / 2.0;
         println!(
-            "F8 on the FE plate, {label}: nodal pressure over 1/2 rho v^2 (x/B: kerf (exact)) {}; worst {:+.4} at x/B {:.2}; nodal sums vs the plate force worst {:.3}%; force per metre {:.1} N/m vs {flux_per_m:.1} ({:+.2}%)",
-            prof.lines
-                .iter()
-                .map(|(x, m, e)| format!("{:.2}: {m:.3} ({e:.3})", x / b))
-                .collect::<Vec<_>>()
-                .join(", "),
+            "F8 on the FE plate, {label}: nodal pressure over 1/2 rho v^2 (x/B: kerf (exact)) {text}; worst {:+.4} at x/B {:.2}; nodal sums vs the plate force worst {:.3}%; force per metre {:.1} N/m vs {flux_per_m:.1} ({:+.2}%)",
             worst.0,
             worst.1,
             100.0 * prof.worst_sum_error,
@@ -664,22 +707,169 @@ fn f8_planar_jet_wall_pressure_on_an_fe_plate() {
             100.0 * rel(prof.force_per_m, flux_per_m)
         );
         assert!(prof.lines.len() >= 12, "node lines out to 2 B");
-        if rung != finest {
-            // Reported above; the coarse rung misses at the axis node (see the doc comment).
-            continue;
+        let rung_misses = fe_plate_misses(
+            label,
+            worst,
+            "x/B",
+            prof.worst_sum_error,
+            rel(prof.force_per_m, flux_per_m),
+        );
+        // The coarse rung is reported (it misses at the axis node, see the doc comment).
+        if rung == finest {
+            assert!(
+                rung_misses.is_empty(),
+                "{rung_misses:?} (coarser rungs: {misses:?})"
+            );
         }
-        if worst.0.abs() >= 0.05 {
-            misses.push(format!("{label}: {:+.4} at x/B {:.2}", worst.0, worst.1));
+        misses.extend(rung_misses);
+    }
+}
+
+/// The water's pressure on the top nodes (y = 0) of a quarter FE plate of cells `h` under
+/// F9's round jet of radius `a`, over `p0`, time-mean over `[t0, t1)`: for each node within
+/// `r_max` of the axis, its mean `water_pressure` beside the round jet's free-streamline
+/// solution averaged under the node's hat function, `int p N dA / int N dA` (N the bilinear
+/// hat of the node's four faces; 40 x 40 midpoints). Also, snapshot by snapshot, the nodal
+/// pressures times their areas against the plate's force, and the time-mean force of the
+/// whole plate (four quarters).
+struct RoundNodalProfile {
+    /// (r, measured / p0, reference / p0) per node, nearest the axis first.
+    nodes: Vec<(f64, f64, f64)>,
+    worst_sum_error: f64,
+    force_n: f64,
+}
+
+fn round_jet_nodal_profile(
+    file: &RunFile,
+    h: f64,
+    (a, p0): (f64, f64),
+    (t0, t1): (f64, f64),
+    r_max: f64,
+) -> RoundNodalProfile {
+    let reference = crate::fluids::round_jet_wall_pressure();
+    let mut sum = std::collections::BTreeMap::<(i64, i64), (f64, usize)>::new();
+    let mut worst_sum_error = 0.0f64;
+    let mut compared = 0;
+    let force_at = |t: f64| stats_at(file, t).map(|s| -s.contacts[0].force_on_first_n[1]);
+    for (time_s, [x, y, z, p]) in plate_snapshots(file, (t0, t1)) {
+        let x_end = x.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let z_end = z.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        // A node on a symmetry plane or the far edge has half a cell's width that way.
+        let share = |v: f64, end: f64| {
+            if v < 0.5 * h || v > end - 0.5 * h {
+                0.5
+            } else {
+                1.0
+            }
+        };
+        let mut pressure_times_area = 0.0;
+        for i in (0..x.len()).filter(|&i| y[i] > -0.5 * h) {
+            pressure_times_area += p[i] * h * h * share(x[i], x_end) * share(z[i], z_end);
+            let e = sum
+                .entry(((x[i] / h).round() as i64, (z[i] / h).round() as i64))
+                .or_insert((0.0, 0));
+            e.0 += p[i];
+            e.1 += 1;
         }
-        if prof.worst_sum_error >= 0.01 {
-            misses.push(format!(
-                "{label}: nodal sums {:.3}%",
-                100.0 * prof.worst_sum_error
-            ));
-        }
-        if rel(prof.force_per_m, flux_per_m).abs() >= 0.05 {
-            misses.push(format!("{label}: force per metre"));
+        if let Some(force) = force_at(time_s) {
+            compared += 1;
+            worst_sum_error = worst_sum_error.max(rel(pressure_times_area, force).abs());
         }
     }
-    assert!(misses.is_empty(), "{misses:?}");
+    assert!(
+        compared > 0,
+        "no snapshot in the window has a stats record of its step"
+    );
+    let hat_mean = |xc: f64, zc: f64| {
+        let n = 40;
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..n {
+            for j in 0..n {
+                let dx = (-1.0 + 2.0 * (i as f64 + 0.5) / n as f64) * h;
+                let dz = (-1.0 + 2.0 * (j as f64 + 0.5) / n as f64) * h;
+                let w = (1.0 - dx.abs() / h) * (1.0 - dz.abs() / h);
+                num += w * reference((xc + dx).hypot(zc + dz) / a);
+                den += w;
+            }
+        }
+        num / den
+    };
+    let mut nodes: Vec<(f64, f64, f64)> = sum
+        .into_iter()
+        .map(|((i, k), (s, n))| {
+            let (xc, zc) = (i as f64 * h, k as f64 * h);
+            (xc.hypot(zc), s / n as f64 / p0, hat_mean(xc, zc))
+        })
+        .filter(|(r, ..)| *r <= r_max + 1e-12)
+        .collect();
+    nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    RoundNodalProfile {
+        nodes,
+        worst_sum_error,
+        force_n: 4.0
+            * crate::fluids::mean_over(file, t0, t1, |s| -s.contacts[0].force_on_first_n[1]),
+    }
+}
+
+/// F9 on a deformable plate (issue 17 item 2, the FE plate): F9's round jet (1.02 mm
+/// across, a quarter, 100 m/s) on an elastic aluminium plate, its water pressure read at the
+/// top nodes against the axisymmetric free-streamline solution (tests/data/round_jet/
+/// wall_pressure.csv; no closed form is known, see F9) averaged under each node's hat
+/// function. The tolerances are F8's on its FE plate: 5% of 1/2 rho v^2 at every node out to
+/// 2 a (F5's), the plate force within 5% of rho v^2 A, the nodal pressures times their areas
+/// within 1% of the plate force (C2's). Time-mean over 60-150 us. Two rungs, two particle
+/// spacings per cell each, the finer one held to the tolerances. Measured 2026-12-18 (30
+/// minutes on two cores, the finer rung 28 of them):
+///
+/// - 12 across on 170 um cells: the axis node -6.6% of 1/2 rho v^2 (**misses**, as F8's FE
+///   plate does at this rung: -5.3%), every other node out to 2 a within 3.8%; nodal sums
+///   within 0.065%, force -0.28%.
+/// - 24 across on 85 um cells: every node within 4.4% (the worst the axis node, -4.4%;
+///   off the axis within 3.4%), nodal sums within 0.002%, force -0.58%.
+#[test]
+#[ignore = "the finer rung takes about half an hour (docs/validation.md, F9)"]
+fn f9_round_jet_wall_pressure_on_an_fe_plate() {
+    use kerf::scene::schema::FluidShape;
+    let rungs = fe_plate_rungs();
+    let mut misses = Vec::new();
+    let finest = rungs.len() - 1;
+    for (rung, (label, edits)) in rungs.into_iter().enumerate() {
+        let scene = load_scene("validation/f9_round_jet_on_fe_plate.ron", &edits);
+        let (jet, rho0) = first_fluid(&scene);
+        let FluidShape::Cylinder { diameter, .. } = jet.shape else {
+            panic!("the jet is a cylinder")
+        };
+        let (v, a) = (-jet.velocity.1, diameter / 2.0);
+        let h = plate_cell_m(&scene);
+        let p0 = 0.5 * rho0 * v * v;
+        let (results, file) = run(scene, "f9_fe_plate");
+        assert_eq!(results.status, "completed", "{}", results.reason);
+        let prof = round_jet_nodal_profile(&file, h, (a, p0), (60e-6, 150.1e-6), 2.0 * a);
+        let (worst, text) = nodal_profile_summary(&prof.nodes, a);
+        let flux = rho0 * v * v * std::f64::consts::PI * a * a;
+        println!(
+            "F9 on the FE plate, {label}: nodal pressure over 1/2 rho v^2 (r/a: kerf (reference)) {text}; worst {:+.4} at r/a {:.2}; nodal sums vs the plate force worst {:.3}%; plate force {:.3} N vs rho v^2 A {flux:.3} N ({:+.2}%); energy balance {:.3}%",
+            worst.0,
+            worst.1,
+            100.0 * prof.worst_sum_error,
+            prof.force_n,
+            100.0 * rel(prof.force_n, flux),
+            100.0 * results.max_abs_energy_balance_error
+        );
+        assert!(prof.nodes.len() >= 20, "nodes out to 2 a");
+        let rung_misses = fe_plate_misses(
+            label,
+            worst,
+            "r/a",
+            prof.worst_sum_error,
+            rel(prof.force_n, flux),
+        );
+        if rung == finest {
+            assert!(
+                rung_misses.is_empty(),
+                "{rung_misses:?} (coarser rungs: {misses:?})"
+            );
+        }
+        misses.extend(rung_misses);
+    }
 }

@@ -288,6 +288,19 @@ fn f7_steady_jet_holds_the_momentum_flux() {
     });
     assert!(hi / lo - 1.0 < 0.05, "particle count drifts: {counts:?}");
     assert!(results.max_abs_energy_balance_error < 0.01);
+    // The ring measurement F9 and the round-jet chart use keeps the wall's force: its rings
+    // out to the plate's corner, times their areas, carry the mean force of the quarter.
+    let (t0, t1) = (10e-6, 60.1e-6);
+    let rings = kerf::measure::wall_pressure_rings(&file, 0, (t0, t1), 4.5e-3)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let ring_force: f64 = rings
+        .rings
+        .iter()
+        .map(|r| r.mean_pressure_pa * r.bins.len() as f64 * rings.bin_m * rings.bin_m)
+        .sum();
+    let quarter = mean_over(&file, t0, t1, |s| s.walls[0].normal_force_n);
+    println!("F7 rings: {ring_force:.6} N against the quarter plate's {quarter:.6} N");
+    assert!(rel(ring_force, quarter).abs() < 1e-9);
 }
 
 /// The first wall's binned pressure force (N), summed over the steps with `t0 <= time < t1`
@@ -312,11 +325,8 @@ fn binned_wall_force<K: Ord>(
         bin_m = bins.bin_m;
         steps += 1;
         for k in 0..bins.i.len() {
-            let (u, v) = (bins.i[k] as f64 + 0.5, bins.j[k] as f64 + 0.5);
-            let centre: [f64; 3] = std::array::from_fn(|c| {
-                bins.origin_m[c] + u * bin_m * bins.u_axis[c] + v * bin_m * bins.v_axis[c]
-            });
-            *force.entry(key(centre, bin_m)).or_insert(0.0) += bins.pressure_pa[k] * bin_m * bin_m;
+            *force.entry(key(bins.bin_centre(k), bin_m)).or_insert(0.0) +=
+                bins.pressure_pa[k] * bin_m * bin_m;
         }
     }
     assert!(steps > 0, "no stats record in {t0}..{t1} s");
@@ -413,7 +423,7 @@ fn f8_planar_jet_wall_pressure_follows_the_free_streamline_solution() {
 /// The round jet's wall pressure over 1/2 rho v^2 against r / a, as
 /// `tests/data/round_jet/wall_pressure.csv` tabulates it (the axisymmetric free-streamline
 /// solution, made by `free_streamline.py` beside it): linear between its points, 0 beyond.
-fn round_jet_wall_pressure() -> impl Fn(f64) -> f64 {
+pub(crate) fn round_jet_wall_pressure() -> impl Fn(f64) -> f64 {
     let path = repo().join("tests/data/round_jet/wall_pressure.csv");
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let table: Vec<(f64, f64)> = text
@@ -480,44 +490,15 @@ fn f9_round_jet_wall_pressure_follows_the_free_streamline_solution() {
         let (results, file) = run(scene, "f9_round_jet");
         assert_eq!(results.status, "completed", "{}", results.reason);
         let (t0, t1) = (60e-6, 150.1e-6);
-        // Force (N) on each bin of the quarter plate, summed over the steps; a bin beyond a
-        // symmetry plane is folded onto its mirror (its centre's |x|, |z|).
-        let (force, bin_m, steps) = binned_wall_force(&file, (t0, t1), |c, bin_m| {
-            ((c[0].abs() / bin_m) as usize, (c[2].abs() / bin_m) as usize)
-        });
-        let steps = steps as f64;
-        // Every bin of the quarter whose centre lies within 2 a, by ring.
-        let rings = (2.0 * a / bin_m).round() as usize;
-        let mut measured = vec![0.0; rings];
-        let mut exact = vec![0.0; rings];
-        let mut count = vec![0usize; rings];
-        for i in 0..=rings {
-            for j in 0..=rings {
-                let ring = (i as f64 + 0.5).hypot(j as f64 + 0.5) as usize;
-                if ring >= rings {
-                    continue;
-                }
-                let f = force.get(&(i, j)).copied().unwrap_or(0.0);
-                measured[ring] += f / (steps * bin_m * bin_m) / p0;
-                // The reference's mean over the bin's square (10 x 10 points).
-                let mut sum = 0.0;
-                for si in 0..10 {
-                    for sj in 0..10 {
-                        let x = (i as f64 + (si as f64 + 0.5) / 10.0) * bin_m;
-                        let z = (j as f64 + (sj as f64 + 0.5) / 10.0) * bin_m;
-                        sum += reference(x.hypot(z) / a);
-                    }
-                }
-                exact[ring] += sum / 100.0;
-                count[ring] += 1;
-            }
-        }
+        // The plate's bins folded over the symmetry planes, in rings one bin wide, out to 2 a.
+        let rings = kerf::measure::wall_pressure_rings(&file, 0, (t0, t1), 2.0 * a)
+            .unwrap_or_else(|e| panic!("{e}"));
         let mut worst = (0.0f64, 0.0);
         let mut line = Vec::new();
-        for ring in 0..rings {
-            let n = count[ring] as f64;
-            let (m, e) = (measured[ring] / n, exact[ring] / n);
-            let r_over_a = (ring as f64 + 0.5) * bin_m / a;
+        for ring in &rings.rings {
+            let m = ring.mean_pressure_pa / p0;
+            let e = rings.mean_over_ring(ring, |r| reference(r / a));
+            let r_over_a = ring.mid_radius_m / a;
             line.push(format!("{r_over_a:.2}: {m:.3} ({e:.3})"));
             if (m - e).abs() > worst.0.abs() {
                 worst = (m - e, r_over_a);
@@ -626,6 +607,13 @@ fn f3_poiseuille_start_up_profile() {
 /// 2026-12-17: -2.2%, +7.0%, +9.4%, +14.3%, +9.7% at the five times with a no-slip floor
 /// (the furthest particle in the bottom sixth of the column gave -2.2%, +7.3%, +8.9%,
 /// +13.9%, +7.2%: the lead is the surge itself, not spray; free slip ran further ahead).
+/// Against Martin and Moyce's measurement of the same column shape (2026-12-18): +12.6%,
+/// +10.1%, +6.0%, +5.2% at T 1.153 to 3.096; from T 1.935 to 3.096 kerf's front moves at
+/// dZ/dT 1.311 against their 1.337 (Koshizuka and Oka's 1.191), and delayed by dT 0.19
+/// kerf's whole front history lies within 1.3% of their four points inside the run (7.4% of
+/// Koshizuka and Oka's, delayed by 0.16): the lead is built in the first moments of the
+/// collapse, where the experiments' release (a gate or a diaphragm removed in a finite
+/// time) is not modelled.
 /// The run takes one to two minutes; `cargo test --release -- --ignored f2` runs it.
 #[test]
 #[ignore = "misses the 5% tolerance (up to +14.3%); see the doc comment"]
@@ -644,8 +632,37 @@ const KOSHIZUKA_OKA_FRONT: [(f64, f64); 5] = [
     (3.096, 3.624),
 ];
 
+/// Martin and Moyce's front positions for the same column shape (height twice the width,
+/// their n^2 = 2), the larger of their columns (a = 2.25 in), as (T, Z) with T = t sqrt(2 g /
+/// a), Z = front / a: J. C. Martin and W. J. Moyce 1952, Phil. Trans. R. Soc. Lond. A 244,
+/// 312-324, Fig. 3, as digitised in PySPH's dam-break examples. A second measurement of the
+/// same flow, to set kerf's lead against the spread between experiments.
+const MARTIN_MOYCE_FRONT: [(f64, f64); 8] = [
+    (0.832, 1.217),
+    (1.219, 1.474),
+    (1.997, 2.292),
+    (2.547, 2.995),
+    (3.345, 4.134),
+    (4.034, 4.944),
+    (4.418, 5.881),
+    (5.091, 6.980),
+];
+
+/// Linear interpolation in a (T, Z) table; `None` outside it.
+fn front_at(table: &[(f64, f64)], t: f64) -> Option<f64> {
+    table
+        .windows(2)
+        .find(|w| w[0].0 <= t && t <= w[1].0)
+        .map(|w| {
+            let ((t0, z0), (t1, z1)) = (w[0], w[1]);
+            z0 + (z1 - z0) * (t - t0) / (t1 - t0)
+        })
+}
+
 /// Runs F2 at `across` particles across the column and returns kerf's front against
-/// Koshizuka and Oka's at each of their times (relative differences).
+/// Koshizuka and Oka's at each of their times (relative differences). Also prints kerf's
+/// front against Martin and Moyce's at the same times, and the mean front speed dZ/dT from
+/// T 1.935 to 3.096 of kerf and of both experiments.
 fn f2_front_errors(across: u32) -> Vec<f64> {
     let (l, g) = (0.146f64, 9.81f64);
     // The shipped scene has 20 across (0.0073 m).
@@ -659,7 +676,8 @@ fn f2_front_errors(across: u32) -> Vec<f64> {
     let (results, file) = run(scene, &format!("f2_dam_break_{across}"));
     assert_eq!(results.status, "completed", "{}", results.reason);
     let scale = (2.0 * g / l).sqrt();
-    KOSHIZUKA_OKA_FRONT
+    let mut fronts = Vec::new();
+    let errors = KOSHIZUKA_OKA_FRONT
         .iter()
         .map(|&(t_ref, z_ref)| {
             let t = t_ref / scale;
@@ -671,13 +689,60 @@ fn f2_front_errors(across: u32) -> Vec<f64> {
                 .min_by(|a, b| (a.time_s - t).abs().total_cmp(&(b.time_s - t).abs()))
                 .unwrap();
             let z = stats.fluids[0].front_m.expect("front measured") / l;
+            let martin_moyce = front_at(&MARTIN_MOYCE_FRONT, t_ref).map_or(
+                "before their first point".to_string(),
+                |z_mm| format!("{z_mm:.3} ({:+.1}%)", 100.0 * rel(z, z_mm)),
+            );
             println!(
-                "F2 dam break, {across} across, at T {t_ref}: Z {z:.3} vs {z_ref} ({:+.1}%)",
+                "F2 dam break, {across} across, at T {t_ref}: Z {z:.3} vs Koshizuka-Oka {z_ref} ({:+.1}%), vs Martin-Moyce {martin_moyce}",
                 100.0 * rel(z, z_ref)
             );
+            fronts.push(z);
             rel(z, z_ref)
         })
-        .collect()
+        .collect();
+    // kerf's whole front history (T, Z), and the delay that brings it closest to each
+    // experiment: an experiment's column is released by removing a gate or a diaphragm,
+    // which takes time, where kerf's column is free at t = 0.
+    let history: Vec<(f64, f64)> = file
+        .stats
+        .iter()
+        .filter_map(|s| Some((s.time_s * scale, s.fluids[0].front_m? / l)))
+        .collect();
+    for (name, table) in [
+        ("Koshizuka-Oka", &KOSHIZUKA_OKA_FRONT[..]),
+        ("Martin-Moyce", &MARTIN_MOYCE_FRONT[..]),
+    ] {
+        let worst_after = |delay: f64| {
+            let errors: Vec<f64> = table
+                .iter()
+                .filter_map(|&(t, z)| Some(rel(front_at(&history, t - delay)?, z)))
+                .collect();
+            (
+                errors.iter().fold(0.0f64, |w, e| w.max(e.abs())),
+                errors.len(),
+            )
+        };
+        let (delay, (worst, points)) = (0..=40)
+            .map(|k| (0.01 * k as f64, worst_after(0.01 * k as f64)))
+            .min_by(|a, b| a.1.0.total_cmp(&b.1.0))
+            .unwrap();
+        println!(
+            "F2 dam break, {across} across: delayed by dT {delay:.2} ({:.1} ms for this {l} m column), kerf's front is within {:.1}% of {name} at its {points} points inside the run",
+            1e3 * delay / scale,
+            100.0 * worst
+        );
+    }
+    let (t_a, t_b) = (KOSHIZUKA_OKA_FRONT[2].0, KOSHIZUKA_OKA_FRONT[4].0);
+    let speed = |z_a: f64, z_b: f64| (z_b - z_a) / (t_b - t_a);
+    let mm = |t| front_at(&MARTIN_MOYCE_FRONT, t).expect("inside Martin and Moyce's table");
+    println!(
+        "F2 dam break, {across} across: front speed dZ/dT from T {t_a} to {t_b}: kerf {:.3}, Koshizuka-Oka {:.3}, Martin-Moyce {:.3}",
+        speed(fronts[2], fronts[4]),
+        speed(KOSHIZUKA_OKA_FRONT[2].1, KOSHIZUKA_OKA_FRONT[4].1),
+        speed(mm(t_a), mm(t_b))
+    );
+    errors
 }
 
 /// F2's resolution ladder: 20, 30 and 40 particles across the column. The mean front error

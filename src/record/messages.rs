@@ -231,6 +231,16 @@ pub struct WallPressureRecord {
     pub pressure_pa: Vec<f64>,
 }
 
+impl WallPressureRecord {
+    /// The centre of listed bin `k` (m).
+    pub fn bin_centre(&self, k: usize) -> [f64; 3] {
+        let (u, v) = (self.i[k] as f64 + 0.5, self.j[k] as f64 + 0.5);
+        std::array::from_fn(|c| {
+            self.origin_m[c] + u * self.bin_m * self.u_axis[c] + v * self.bin_m * self.v_axis[c]
+        })
+    }
+}
+
 /// Contact between two bodies in one step.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ContactStats {

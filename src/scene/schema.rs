@@ -210,6 +210,18 @@ pub enum Body {
     Fluid(FluidBody),
 }
 
+impl Scene {
+    /// The first fluid body and its material (`None` without a fluid body, or where its
+    /// material is not in `materials`).
+    pub fn first_fluid(&self) -> Option<(&FluidBody, &Material)> {
+        let fluid = self.bodies.iter().find_map(|b| match b {
+            Body::Fluid(f) => Some(f),
+            Body::Solid(_) => None,
+        })?;
+        Some((fluid, self.materials.get(&fluid.material)?))
+    }
+}
+
 impl Body {
     /// The body's name.
     pub fn name(&self) -> &str {

@@ -769,25 +769,115 @@ fn quoted(text: &str) -> String {
     format!("\"{}\"", text.replace('"', "'").replace('\n', " "))
 }
 
+/// A measured column of the results table: its name (SI units in it) and its cell from a
+/// case's results.
+type MeasuredColumn = (String, Box<dyn Fn(&ResultsRecord) -> String>);
+
+/// A number cell in `{:e}` form, blank where the build or the run gave none.
+fn number(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| format!("{v:e}"))
+}
+
+/// The columns after the parameters, in order: one list from which both the header and
+/// every row are written. Blank cells are results of builds that did not measure them
+/// (deletions by cause, the deformed surface) or runs that ended before the impact.
+fn measured_columns() -> Vec<MeasuredColumn> {
+    fn col(name: &str, cell: impl Fn(&ResultsRecord) -> String + 'static) -> MeasuredColumn {
+        (name.to_string(), Box::new(cell))
+    }
+    let mut columns = vec![
+        col("status", |r| r.status.clone()),
+        col("reason", |r| quoted(&r.reason)),
+        col("impact_speed_m_s", |r| {
+            number(r.impact.as_ref().and_then(|i| i.impact_speed_m_s))
+        }),
+        col("impact_time_s", |r| {
+            number(r.impact.as_ref().and_then(|i| i.impact_time_s))
+        }),
+        col("eroded_volume_m3", |r| {
+            number(r.impact.as_ref().map(|i| i.eroded_volume_m3))
+        }),
+        col("eroded_elements", |r| {
+            r.impact
+                .as_ref()
+                .map_or(String::new(), |i| i.eroded_elements.to_string())
+        }),
+    ];
+    for cause in ErosionCause::ALL {
+        let tally = move |r: &ResultsRecord| {
+            r.impact
+                .as_ref()
+                .and_then(|i| i.eroded_by_cause)
+                .map(|e| e.tally(cause))
+        };
+        columns.push(col(
+            &format!("eroded_volume_{}_m3", cause.as_str()),
+            move |r| number(tally(r).map(|t| t.volume_m3)),
+        ));
+        columns.push(col(
+            &format!("eroded_elements_{}", cause.as_str()),
+            move |r| tally(r).map_or(String::new(), |t| t.elements.to_string()),
+        ));
+    }
+    let surface = |r: &ResultsRecord| r.impact.as_ref().and_then(|i| i.surface);
+    columns.extend([
+        col("rebound_kinetic_energy_j", |r| {
+            number(r.impact.as_ref().and_then(|i| i.rebound_kinetic_energy_j))
+        }),
+        col("rebound_rule", |r| {
+            r.impact
+                .as_ref()
+                .and_then(|i| i.rebound_rule)
+                .map_or(String::new(), |rule| rule.as_str().into())
+        }),
+        col("final_kinetic_energy_j", |r| {
+            number(r.impact.as_ref().map(|i| i.final_kinetic_energy_j))
+        }),
+        col("crater_depth_m", |r| {
+            number(r.impact.as_ref().map(|i| i.crater_depth_m))
+        }),
+        col("crater_width_m", |r| {
+            number(r.impact.as_ref().map(|i| i.crater_width_m))
+        }),
+        col("displaced_volume_m3", move |r| {
+            number(surface(r).map(|c| c.displaced_volume_m3))
+        }),
+        col("pile_up_volume_m3", move |r| {
+            number(surface(r).map(|c| c.pile_up_volume_m3))
+        }),
+        col("surface_crater_depth_m", move |r| {
+            number(surface(r).map(|c| c.depth_m))
+        }),
+        col("surface_crater_width_m", move |r| {
+            number(surface(r).map(|c| c.width_m))
+        }),
+        col("surface_crater_width_z_m", move |r| {
+            number(surface(r).map(|c| c.width_z_m))
+        }),
+        col("surrounding_dent_m", move |r| {
+            number(surface(r).map(|c| c.surrounding_dent_m))
+        }),
+        col("impact_shift_m", |r| {
+            number(r.impact.as_ref().and_then(|i| i.impact_shift_m))
+        }),
+        col("model", |r| quoted(&r.model)),
+        col("steps", |r| r.steps.to_string()),
+        col("wall_time_s", |r| format!("{:.3}", r.wall_time_s)),
+        col("threads", |r| r.threads.to_string()),
+        col("kerf_commit", |r| r.kerf_commit.clone()),
+        col("kerf_physics", |r| r.kerf_physics.clone()),
+    ]);
+    columns
+}
+
 /// The results table: one row per finished case, parameters then measurements (SI).
 pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfError> {
-    let by_cause: Vec<String> = ErosionCause::ALL
-        .iter()
-        .flat_map(|c| {
-            [
-                format!("eroded_volume_{}_m3", c.as_str()),
-                format!("eroded_elements_{}", c.as_str()),
-            ]
-        })
-        .collect();
-    let params: Vec<&str> = COLUMNS.iter().map(|k| column_name(*k)).collect();
-    let mut out = format!(
-        "group,case,{},status,reason,impact_speed_m_s,impact_time_s,eroded_volume_m3,eroded_elements,{},rebound_kinetic_energy_j,rebound_rule,final_kinetic_energy_j,\
-         crater_depth_m,crater_width_m,displaced_volume_m3,pile_up_volume_m3,surface_crater_depth_m,surface_crater_width_m,\
-         surface_crater_width_z_m,surrounding_dent_m,impact_shift_m,model,steps,wall_time_s,threads,kerf_commit,kerf_physics\n",
-        params.join(","),
-        by_cause.join(",")
-    );
+    let measured = measured_columns();
+    let mut header = vec!["group", "case"];
+    header.extend(COLUMNS.iter().map(|k| column_name(*k)));
+    header.extend(measured.iter().map(|(name, _)| name.as_str()));
+    let mut out = header.join(",");
+    out.push('\n');
     for (case, r) in all {
         let mut row = vec![quoted(&case.group), case.id.clone()];
         for k in COLUMNS {
@@ -796,45 +886,7 @@ pub fn write_table(all: &[(&Case, CaseResult)], path: &Path) -> Result<(), KerfE
                 Value::Text(s) => s,
             });
         }
-        let res = &r.results;
-        row.push(res.status.clone());
-        row.push(quoted(&res.reason));
-        let imp = res.impact.as_ref();
-        let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
-        row.push(opt(imp.and_then(|i| i.impact_speed_m_s)));
-        row.push(opt(imp.and_then(|i| i.impact_time_s)));
-        row.push(opt(imp.map(|i| i.eroded_volume_m3)));
-        row.push(imp.map_or(String::new(), |i| i.eroded_elements.to_string()));
-        // Blank for results of builds that did not book deletions by cause.
-        let causes = imp.and_then(|i| i.eroded_by_cause);
-        for c in ErosionCause::ALL {
-            let t = causes.map(|e| e.tally(c));
-            row.push(opt(t.map(|t| t.volume_m3)));
-            row.push(t.map_or(String::new(), |t| t.elements.to_string()));
-        }
-        row.push(opt(imp.and_then(|i| i.rebound_kinetic_energy_j)));
-        row.push(
-            imp.and_then(|i| i.rebound_rule)
-                .map_or(String::new(), |r| r.as_str().into()),
-        );
-        row.push(opt(imp.map(|i| i.final_kinetic_energy_j)));
-        row.push(opt(imp.map(|i| i.crater_depth_m)));
-        row.push(opt(imp.map(|i| i.crater_width_m)));
-        // Blank for results of builds that did not read the deformed surface.
-        let surface = imp.and_then(|i| i.surface);
-        row.push(opt(surface.map(|c| c.displaced_volume_m3)));
-        row.push(opt(surface.map(|c| c.pile_up_volume_m3)));
-        row.push(opt(surface.map(|c| c.depth_m)));
-        row.push(opt(surface.map(|c| c.width_m)));
-        row.push(opt(surface.map(|c| c.width_z_m)));
-        row.push(opt(surface.map(|c| c.surrounding_dent_m)));
-        row.push(opt(imp.and_then(|i| i.impact_shift_m)));
-        row.push(quoted(&res.model));
-        row.push(res.steps.to_string());
-        row.push(format!("{:.3}", res.wall_time_s));
-        row.push(res.threads.to_string());
-        row.push(res.kerf_commit.clone());
-        row.push(res.kerf_physics.clone());
+        row.extend(measured.iter().map(|(_, cell)| cell(&r.results)));
         out.push_str(&row.join(","));
         out.push('\n');
     }

@@ -124,17 +124,12 @@ pub struct PlanarSheet {
 
 /// The first fluid body of `scene` and its material's density (kg/m^3).
 pub fn first_fluid(scene: &SceneFile) -> (&kerf::scene::schema::FluidBody, f64) {
-    use kerf::scene::schema::{Body, Material};
-    let fluid = scene
+    use kerf::scene::schema::Material;
+    let (fluid, material) = scene
         .scene
-        .bodies
-        .iter()
-        .find_map(|b| match b {
-            Body::Fluid(f) => Some(f),
-            Body::Solid(_) => None,
-        })
+        .first_fluid()
         .expect("the scene has a fluid body");
-    let Material::Fluid { density, .. } = scene.scene.materials[&fluid.material] else {
+    let Material::Fluid { density, .. } = *material else {
         panic!("fluid '{}' has no fluid material", fluid.name)
     };
     (fluid, density)
