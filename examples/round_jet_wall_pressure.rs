@@ -144,26 +144,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             p_s,
             bin_m * 1e6
         );
-        series.push((format!("kerf, {v} m/s (M {:.2})", m2.sqrt()), kerf_line));
-        // The incompressible curve once (the same for every jet over the same bins); the
-        // mapped one where it differs from it by more than the line's width.
-        if !series
-            .iter()
-            .any(|(name, _)| name.starts_with("free-streamline"))
-        {
-            series.push((
-                "free-streamline solution (incompressible)".into(),
-                shape_line,
-            ));
+        series.push((
+            format!(
+                "kerf, {v} m/s (M {:.2}), {:.1} um bins",
+                m2.sqrt(),
+                bin_m * 1e6
+            ),
+            kerf_line,
+        ));
+        // Each reference curve once (averaged over the first recording's bins that have
+        // it; the table has each recording's own): the incompressible one, and the mapped
+        // one for a jet fast enough for it to differ from it by more than the line's width.
+        let mapped_name = format!(
+            "its wall speed through compressible Bernoulli, M {:.2}",
+            m2.sqrt()
+        );
+        let drawn = |name: &str| series.iter().any(|(n, _)| n == name);
+        let incompressible_name = "free-streamline solution (incompressible)";
+        let (draw_shape, draw_mapped) = (
+            !drawn(incompressible_name),
+            m2 > 0.01 && !drawn(&mapped_name),
+        );
+        if draw_shape {
+            series.push((incompressible_name.into(), shape_line));
         }
-        if m2 > 0.01 {
-            series.push((
-                format!(
-                    "its wall speed through compressible Bernoulli, M {:.2}",
-                    m2.sqrt()
-                ),
-                mapped_line,
-            ));
+        if draw_mapped {
+            series.push((mapped_name, mapped_line));
         }
     }
     common::write_chart_and_table(
