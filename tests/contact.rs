@@ -725,6 +725,17 @@ fn f8_planar_jet_wall_pressure_on_an_fe_plate() {
     }
 }
 
+/// What [`round_jet_nodal_profile`] reads from a run.
+struct RoundNodalProfile {
+    /// (r, measured / p0, reference / p0) per node, nearest the axis first.
+    nodes: Vec<(f64, f64, f64)>,
+    /// The largest relative difference, over the snapshots, between the nodal pressures
+    /// times their areas and the plate's force.
+    worst_sum_error: f64,
+    /// The whole plate's time-mean force (N).
+    force_n: f64,
+}
+
 /// The water's pressure on the top nodes (y = 0) of a quarter FE plate of cells `h` under
 /// F9's round jet of radius `a`, over `p0`, time-mean over `[t0, t1)`: for each node within
 /// `r_max` of the axis, its mean `water_pressure` beside the round jet's free-streamline
@@ -732,13 +743,6 @@ fn f8_planar_jet_wall_pressure_on_an_fe_plate() {
 /// hat of the node's four faces; 40 x 40 midpoints). Also, snapshot by snapshot, the nodal
 /// pressures times their areas against the plate's force, and the time-mean force of the
 /// whole plate (four quarters).
-struct RoundNodalProfile {
-    /// (r, measured / p0, reference / p0) per node, nearest the axis first.
-    nodes: Vec<(f64, f64, f64)>,
-    worst_sum_error: f64,
-    force_n: f64,
-}
-
 fn round_jet_nodal_profile(
     file: &RunFile,
     h: f64,

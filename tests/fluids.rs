@@ -459,7 +459,9 @@ pub(crate) fn round_jet_wall_pressure() -> impl Fn(f64) -> f64 {
 /// within 3.4%, the axis ring -1.1%), force -0.35%; at 24 across (42.5 um bins, 27 min) every
 /// ring from r/a 0.5 out within 2.1%, but the rings of one to eight bins inside it alias the
 /// particle lattice: the axis bin +37.2%, then -8.6, -2.3, -12.3, +0.7 and -5.2% (misses;
-/// their 28 bins together -3.2%), force -0.55%.
+/// their 28 bins together -3.2%), force -0.55%. Rerun 2026-12-18 through the shared
+/// `kerf::measure::wall_pressure_rings` (22 minutes): the same figures to the digits
+/// printed.
 #[test]
 #[ignore = "about 30 minutes and misses (docs/validation.md, F9): 12 across r/a 0.58 -5.7%; 24 across the axis bin +37%"]
 fn f9_round_jet_wall_pressure_follows_the_free_streamline_solution() {
@@ -754,7 +756,11 @@ fn f2_front_errors(across: u32) -> Vec<f64> {
 ///
 /// The mean converges (0.5 then 0.16 points), and to a front about 10% ahead of the
 /// measurement from T 1.15 on. Single times scatter by up to 4 points between rungs: the
-/// surge's tip breaks into rows. So the miss is not resolution.
+/// surge's tip breaks into rows. So the miss is not resolution. Rerun 2026-12-18 with the
+/// Martin and Moyce comparison (27 minutes): the same means (+7.66, +8.15, +7.97%), and at
+/// every rung kerf's front delayed by dT 0.19 lies within 1.3%, 1.2% and 2.0% of their
+/// four points (front speed dZ/dT from T 1.935 to 3.096: 1.311, 1.305, 1.394 against their
+/// 1.337): the delay does not depend on the resolution.
 #[test]
 #[ignore = "a resolution ladder: about 25 minutes on two cores"]
 fn f2_dam_break_resolution_ladder() {
