@@ -303,36 +303,6 @@ fn f7_steady_jet_holds_the_momentum_flux() {
     assert!(rel(ring_force, quarter).abs() < 1e-9);
 }
 
-/// The first wall's binned pressure force (N), summed over the steps with `t0 <= time < t1`
-/// and gathered by `key(bin centre (m), bin edge (m))`; with the bin edge and the number of
-/// steps summed. Fails if a step in the window has no bins.
-fn binned_wall_force<K: Ord>(
-    file: &RunFile,
-    (t0, t1): (f64, f64),
-    key: impl Fn([f64; 3], f64) -> K,
-) -> (std::collections::BTreeMap<K, f64>, f64, usize) {
-    let mut force = std::collections::BTreeMap::new();
-    let (mut bin_m, mut steps) = (0.0, 0);
-    for s in file
-        .stats
-        .iter()
-        .filter(|s| s.time_s >= t0 && s.time_s < t1)
-    {
-        let bins = s.walls[0]
-            .pressure
-            .as_ref()
-            .expect("the scene bins the plate");
-        bin_m = bins.bin_m;
-        steps += 1;
-        for k in 0..bins.i.len() {
-            *force.entry(key(bins.bin_centre(k), bin_m)).or_insert(0.0) +=
-                bins.pressure_pa[k] * bin_m * bin_m;
-        }
-    }
-    assert!(steps > 0, "no stats record in {t0}..{t1} s");
-    (force, bin_m, steps)
-}
-
 /// The wall speed over the jet speed, q, at distance `x` from the axis of a planar jet of
 /// width `b` on a wall (inviscid, incompressible; VALIDATION F8): the inverse of the
 /// free-streamline solution `x(q) = (2 b / pi) (artanh q + arctan q)`, by bisection.
@@ -386,9 +356,11 @@ fn f8_planar_jet_wall_pressure_follows_the_free_streamline_solution() {
     // sheet's half lies at x >= 0; a bin at -x is folded onto +x. Bins along z are summed,
     // beyond the period too: a pair across the periodic face is booked about its midpoint,
     // which can lie outside the period.
-    let (force_by_pair, bin_m, steps) = binned_wall_force(&file, (t0, t1), |c, bin_m| {
-        (c[0].abs() / (2.0 * bin_m)) as usize
-    });
+    let (force_by_pair, bin_m, steps) =
+        kerf::measure::wall_rings::binned_wall_force(&file, 0, (t0, t1), |c, bins| {
+            (c[0].abs() / (2.0 * bins.bin_m)) as usize
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
     let pair_width = 2.0 * bin_m;
     let steps = steps as f64;
     let mut worst = (0.0f64, 0.0);

@@ -10,6 +10,7 @@
 
 use std::collections::BTreeMap;
 
+use crate::record::messages::WallPressureRecord;
 use crate::record::reader::RunFile;
 
 /// One ring of bins.
@@ -53,18 +54,18 @@ impl PressureRings {
     }
 }
 
-/// The rings of wall `wall` (its index in the scene's `walls`) whose middle lies inside
-/// `r_max_m`, time-averaged over the stats records with `t0 <= time < t1`. Errors where a
-/// record in the window has no bins for that wall, or the window holds no record.
-pub fn wall_pressure_rings(
+/// Wall `wall`'s binned pressure force (N), summed over the stats records with `t0 <= time
+/// < t1` and gathered by `key(bin centre (m), the step's bins)`; with the bin edge (m) and
+/// the number of records summed. Errors where a record in the window has no bins for that
+/// wall, or the window holds no record.
+pub fn binned_wall_force<K: Ord>(
     run: &RunFile,
     wall: usize,
     (t0, t1): (f64, f64),
-    r_max_m: f64,
-) -> Result<PressureRings, String> {
+    key: impl Fn([f64; 3], &WallPressureRecord) -> K,
+) -> Result<(BTreeMap<K, f64>, f64, usize), String> {
     let path = run.path.display();
-    // Force (N) on each folded bin, summed over the window's steps.
-    let mut force = BTreeMap::<(usize, usize), f64>::new();
+    let mut force = BTreeMap::new();
     let (mut bin_m, mut steps) = (0.0, 0usize);
     for s in run.stats.iter().filter(|s| s.time_s >= t0 && s.time_s < t1) {
         let bins = s
@@ -77,19 +78,35 @@ pub fn wall_pressure_rings(
             ))?;
         bin_m = bins.bin_m;
         steps += 1;
-        let dot = |c: [f64; 3], axis: [f64; 3]| c[0] * axis[0] + c[1] * axis[1] + c[2] * axis[2];
         for k in 0..bins.i.len() {
-            let c = bins.bin_centre(k);
-            let key = (
-                (dot(c, bins.u_axis).abs() / bin_m) as usize,
-                (dot(c, bins.v_axis).abs() / bin_m) as usize,
-            );
-            *force.entry(key).or_insert(0.0) += bins.pressure_pa[k] * bin_m * bin_m;
+            *force.entry(key(bins.bin_centre(k), bins)).or_insert(0.0) +=
+                bins.pressure_pa[k] * bin_m * bin_m;
         }
     }
     if steps == 0 {
         return Err(format!("{path}: no stats record in {t0:e}..{t1:e} s"));
     }
+    Ok((force, bin_m, steps))
+}
+
+/// The rings of wall `wall` (its index in the scene's `walls`) whose middle lies inside
+/// `r_max_m`, time-averaged over the stats records with `t0 <= time < t1`. Errors where a
+/// record in the window has no bins for that wall, or the window holds no record.
+pub fn wall_pressure_rings(
+    run: &RunFile,
+    wall: usize,
+    (t0, t1): (f64, f64),
+    r_max_m: f64,
+) -> Result<PressureRings, String> {
+    // Force (N) on each folded bin (at |u|, |v| along the bins' own axes), summed over the
+    // window's steps.
+    let dot = |c: [f64; 3], axis: [f64; 3]| c[0] * axis[0] + c[1] * axis[1] + c[2] * axis[2];
+    let (force, bin_m, steps) = binned_wall_force(run, wall, (t0, t1), |c, bins| {
+        (
+            (dot(c, bins.u_axis).abs() / bins.bin_m) as usize,
+            (dot(c, bins.v_axis).abs() / bins.bin_m) as usize,
+        )
+    })?;
     let count = (r_max_m / bin_m).round() as usize;
     let mut rings: Vec<PressureRing> = (0..count)
         .map(|k| PressureRing {
