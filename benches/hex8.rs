@@ -85,6 +85,7 @@ fn plain_with(c: [usize; 3], material: &Material, shear_rate: f64) -> Plain {
     let body = BodyMesh {
         positions: &m.nodes,
         connectivity: &m.elements,
+        ties: &m.ties,
     };
     let mass = lumped_masses(&body, density);
     ws.add_body(
@@ -152,7 +153,7 @@ fn plain_step(p: &mut Plain, dt: f64) {
         NodeColumns {
             mass: &p.mass,
             constraint: &p.constraint,
-            force: &p.force,
+            force: &mut p.force,
             velocity: &mut p.velocity,
             position: &mut p.position,
         },

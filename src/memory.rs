@@ -109,11 +109,20 @@ impl Footprint {
 fn mesh_counts(mesh: &Mesh) -> (usize, usize) {
     match mesh {
         Mesh::Box {
+            coarsening: crate::scene::schema::Coarsening::Nested { .. },
+            refined: Some(_),
+            ..
+        } => {
+            let (m, _) = crate::scene::spawn::build_mesh(mesh);
+            (m.nodes.len(), m.elements.len())
+        }
+        Mesh::Box {
             min,
             max,
             element_size,
             refined,
             growth_ratio,
+            ..
         } => {
             let (lo, hi) = (DVec3::from(*min), DVec3::from(*max));
             let cells: Vec<usize> = (0..3)

@@ -369,6 +369,22 @@ fn c1_hertz_sphere_on_elastic_block() {
     );
 }
 
+/// C1 on the nested block (issue 15's leaner plate mesh): the same Hertz impact with the
+/// block meshed by 2:1 nested blocks joined by tied nodes (`coarsening: Nested(layers: 3)`,
+/// 1,672 elements where the tensor grid has 8,000), the same tolerances. The contact zone is
+/// inside the fine zone; what the mesh changes is how the block's far field carries the
+/// load, so this checks that the tied interfaces transmit it (mass, stiffness and the
+/// energy that comes back as rebound).
+#[test]
+fn c1_hertz_sphere_on_nested_block() {
+    let (e, nu) = (248e9f64, 0.3f64);
+    check_hertz(
+        "validation/c1_hertz_sphere_on_nested_block.ron",
+        "C1 Hertz on the nested block",
+        e / (2.0 * (1.0 - nu * nu)),
+    );
+}
+
 /// Runs a Hertz scene of the C1 sphere (garnet, R 5 mm, 20 m/s, a quarter by symmetry) and
 /// checks contact time and peak force within 5% of Hertz for `e_star`, and the rebound speed
 /// within 2% of the impact speed. Returns the results.

@@ -206,7 +206,7 @@ fn mutated_scenes_are_accepted_or_refused_with_a_location_never_a_panic() {
                     refused += 1;
                     let message = e.to_string();
                     let first = message.lines().next().unwrap_or_default();
-                    assert_located(f, first, &context);
+                    assert_located(f, first, &format!("{context}, mutated text:\n{text}\n"));
                 }
             }
         }

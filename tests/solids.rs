@@ -83,6 +83,53 @@ fn s1_column_contact_time_at_dilatational_speed() {
     assert!(rel(rebound, v).abs() < 0.02);
 }
 
+/// S1 across 2:1 transitions (issue 15's nested plate mesh): the dilatational column, 0.8 mm
+/// square, meshed as nested blocks of 50, 100, 200 and 400 um cubes joined by tied nodes
+/// (scenes/validation/s1_column_across_transitions.ron). The plane pulse crosses three
+/// faces where four fine faces meet one coarse face. Contact time 2L/c_d and the stress
+/// rho c_d v within S1's 2%; a spurious reflection at a transition would return to the
+/// wall inside the contact and move the plateau, so the wall stress is also held within 2%
+/// of rho c_d v over each quarter of the contact's middle half (the medians of 0.25-0.5 and
+/// 0.5-0.75 of the contact). The rebound is printed, not held: the 400 um cells at the
+/// free end disperse the released pulse (-4.2% here; the tensor grid graded 50 to 400 um
+/// along the column gives -3.1%, the uniform 50 um column -1.5%), which S1's 2% on 200
+/// uniform elements does not cover.
+#[test]
+fn s1_plane_wave_crosses_nested_transitions() {
+    let scene = load_scene("validation/s1_column_across_transitions.ron", &[]);
+    let (rho, e, nu) = elastic(&scene);
+    let (length, area, v) = bar_geometry(&scene);
+    let cd = (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * rho)).sqrt();
+    let (results, file) = run(scene, "s1_transitions");
+    let wall = &results.walls[0];
+    let tc = wall.contact_duration_s.expect("the column left the wall");
+    let (t0, t1) = (wall.first_contact_s.unwrap(), wall.contact_end_s.unwrap());
+    let quarter = |a: f64, b: f64| {
+        let mut f: Vec<f64> = file
+            .stats
+            .iter()
+            .filter(|s| s.time_s > t0 + a * (t1 - t0) && s.time_s < t0 + b * (t1 - t0))
+            .map(|s| s.walls[0].normal_force_n)
+            .collect();
+        f.sort_by(f64::total_cmp);
+        f[f.len() / 2] / area
+    };
+    let sigma = rho * cd * v;
+    let (early, late) = (quarter(0.25, 0.5), quarter(0.5, 0.75));
+    let rebound = results.bodies[0].final_velocity_m_s[1];
+    println!(
+        "S1 across transitions: t_c {tc:.5e} s vs 2L/c_d {:.5e} s ({:+.2}%), stress {early:.4e} and {late:.4e} Pa vs rho c_d v {sigma:.4e} Pa ({:+.2}%, {:+.2}%), rebound {rebound:.4} m/s ({:+.2}%)",
+        2.0 * length / cd,
+        100.0 * rel(tc, 2.0 * length / cd),
+        100.0 * rel(early, sigma),
+        100.0 * rel(late, sigma),
+        100.0 * rel(rebound, v)
+    );
+    assert!(rel(tc, 2.0 * length / cd).abs() < 0.02);
+    assert!(rel(early, sigma).abs() < 0.02);
+    assert!(rel(late, sigma).abs() < 0.02);
+}
+
 /// S2: Hertz impact of a garnet sphere (R 5 mm, 20 m/s, a/R = 0.12) on a rigid wall, a
 /// quarter model graded toward the contact. Contact time and peak force within 5% (the
 /// issue's): about four elements span the contact radius, so the contact area grows in

@@ -86,6 +86,12 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
             q.volume_m3
         );
         println!("    constrained nodes: {}", thousands(b.constrained_nodes));
+        if b.tied_nodes > 0 {
+            println!(
+                "    tied nodes (on the faces of coarser cells): {}",
+                thousands(b.tied_nodes)
+            );
+        }
     }
     for w in &walls {
         let method = match w.method {

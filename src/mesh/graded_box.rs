@@ -28,30 +28,7 @@ pub fn graded_axis(
     let n_fine = ((rhi - rlo) / fine).round().max(1.0) as usize;
     let h = (rhi - rlo) / n_fine as f64;
     let mut coords: Vec<f64> = (0..=n_fine).map(|i| rlo + h * i as f64).collect();
-    let grow = |distance: f64| -> Vec<f64> {
-        if distance <= 1e-12 * (hi - lo) {
-            return Vec::new();
-        }
-        // Cell sizes h g, h g^2, ... capped at coarse; pick the count whose sum is closest to
-        // the distance, then scale to fit exactly.
-        let mut sizes = Vec::new();
-        let mut sum = 0.0;
-        let mut s = h;
-        loop {
-            s = (s * growth).min(coarse).max(h);
-            if sum + s > distance {
-                if sum + s - distance < distance - sum || sizes.is_empty() {
-                    sizes.push(s);
-                    sum += s;
-                }
-                break;
-            }
-            sizes.push(s);
-            sum += s;
-        }
-        let scale = distance / sum;
-        sizes.iter().map(|s| s * scale).collect()
-    };
+    let grow = |distance: f64| grown_sizes(distance, h, growth, coarse, hi - lo);
     let mut x = rhi;
     for s in grow(hi - rhi) {
         x += s;
@@ -73,6 +50,39 @@ pub fn graded_axis(
         *last = hi;
     }
     left
+}
+
+/// Sizes of the cells that fill `distance` after a cell of size `previous`: each `growth`
+/// times the one before, capped at `coarse` (never below `previous`), as many as bring
+/// their sum closest to `distance`, then scaled to fill it exactly. None for a distance
+/// below round-off of `span` (the whole axis).
+pub(super) fn grown_sizes(
+    distance: f64,
+    previous: f64,
+    growth: f64,
+    coarse: f64,
+    span: f64,
+) -> Vec<f64> {
+    if distance <= 1e-12 * span {
+        return Vec::new();
+    }
+    let mut sizes = Vec::new();
+    let mut sum = 0.0;
+    let mut s = previous;
+    loop {
+        s = (s * growth).min(coarse).max(previous);
+        if sum + s > distance {
+            if sum + s - distance < distance - sum || sizes.is_empty() {
+                sizes.push(s);
+                sum += s;
+            }
+            break;
+        }
+        sizes.push(s);
+        sum += s;
+    }
+    let scale = distance / sum;
+    sizes.iter().map(|s| s * scale).collect()
 }
 
 /// Box `[min, max]` with cells of `coarse` size, refined to `fine` inside `refined`

@@ -4,12 +4,14 @@
 mod cylinder;
 mod graded_box;
 mod lattice;
+mod nested_box;
 mod polyhedron;
 mod sphere;
 
 pub use cylinder::{CylinderCells, cylinder, section_cells, section_nodes};
 pub use graded_box::{graded_axis, graded_box};
 pub use lattice::{ParticleLattice, box_lattice, cylinder_lattice};
+pub use nested_box::nested_box;
 pub use polyhedron::{
     icosahedron, icosahedron_volume, trapezoidal_prism, trapezoidal_prism_volume, triangular_prism,
     triangular_prism_volume,
@@ -19,7 +21,7 @@ pub use sphere::{grade_toward, sphere};
 use std::collections::HashMap;
 
 use glam::DVec3;
-use kerf_systems::solid::hex8;
+use kerf_systems::solid::{TiedFaces, TiedNode, hex8};
 
 /// Nodes within this height of the lowest count as tied for lowest (m): round-off of the
 /// mesh generators, far below any element size.
@@ -52,6 +54,9 @@ pub struct HexMesh {
     pub nodes: Vec<DVec3>,
     /// Element corners as node indices, in the [`Hex8`](kerf_systems::components::Hex8) order.
     pub elements: Vec<[u32; 8]>,
+    /// Nodes tied to coarser faces where the mesh coarsens 2:1 ([`nested_box`]); empty for
+    /// a conforming mesh.
+    pub ties: Vec<TiedNode>,
 }
 
 /// Element quality summary of a mesh (what `kerf check` prints).
@@ -140,7 +145,8 @@ impl HexMesh {
         q
     }
 
-    /// Faces that belong to exactly one element, oriented with outward normals, sorted.
+    /// Faces that belong to exactly one element and not to a tied interface, oriented with
+    /// outward normals, sorted.
     /// A face is interior when another element around its lowest-numbered node holds all
     /// four of its nodes; going through the node-to-element incidence keeps the memory at
     /// one index per element corner, where a map of all faces would take several times the
@@ -163,6 +169,7 @@ impl HexMesh {
                 cursor[n as usize] += 1;
             }
         }
+        let tied = TiedFaces::new(&self.ties);
         let mut faces = Vec::new();
         for (e, conn) in self.elements.iter().enumerate() {
             for f in hex8::FACES {
@@ -176,7 +183,7 @@ impl HexMesh {
                             .iter()
                             .all(|n| self.elements[other as usize].contains(n))
                 });
-                if !shared {
+                if !shared && !tied.hides(face) {
                     faces.push(face);
                 }
             }
@@ -239,6 +246,11 @@ impl HexMesh {
         for conn in self.elements.iter_mut() {
             *conn = conn.map(|n| remap[n as usize]);
         }
+        for t in self.ties.iter_mut() {
+            *t = t
+                .remapped(|n| Some(remap[n as usize]))
+                .expect("every node maps");
+        }
     }
 
     /// Keeps the elements for which `keep(centroid)` holds and drops unused nodes.
@@ -259,14 +271,27 @@ impl HexMesh {
             }
         }
         self.nodes = nodes;
+        // A tie whose node is gone goes with it; one whose master is gone (a cut through a
+        // coarse face) cannot be kept: its node is then a free corner of the fine side.
+        self.ties = self
+            .ties
+            .iter()
+            .filter_map(|t| t.remapped(|n| Some(used[n as usize]).filter(|&k| k != u32::MAX)))
+            .collect();
     }
 
-    /// Appends another mesh's nodes and elements (no merging).
+    /// Appends another mesh's nodes, elements and ties (no merging).
     pub fn append(&mut self, other: &HexMesh) {
         let base = self.nodes.len() as u32;
         self.nodes.extend_from_slice(&other.nodes);
         self.elements
             .extend(other.elements.iter().map(|c| c.map(|n| n + base)));
+        self.ties.extend(
+            other
+                .ties
+                .iter()
+                .filter_map(|t| t.remapped(|n| Some(n + base))),
+        );
     }
 
     /// Structured mesh of the tensor grid `xs x ys x zs` (coordinates along each axis).
@@ -282,9 +307,27 @@ impl HexMesh {
         }
         let mut elements = Vec::with_capacity((nx - 1) * (ny - 1) * (nz - 1));
         push_block_cells(&mut elements, 0, [nx - 1, ny - 1, nz - 1]);
-        Self { nodes, elements }
+        Self {
+            nodes,
+            elements,
+            ties: Vec::new(),
+        }
     }
 }
+
+/// The corners of a structured cell as offsets (i, j, k) from its lowest corner, in kerf's
+/// corner order ([`Hex8`](kerf_systems::components::Hex8)): the bottom face counter-clockwise
+/// seen from above (+k), then the top face.
+pub(crate) const CELL_CORNERS: [[usize; 3]; 8] = [
+    [0, 0, 0],
+    [1, 0, 0],
+    [1, 1, 0],
+    [0, 1, 0],
+    [0, 0, 1],
+    [1, 0, 1],
+    [1, 1, 1],
+    [0, 1, 1],
+];
 
 /// Appends the cells of a structured block of `cells` (along i, j, k) whose nodes are
 /// numbered `first + i + (ni + 1) (j + (nj + 1) k)`, in kerf's corner order.
@@ -294,16 +337,7 @@ pub(crate) fn push_block_cells(elements: &mut Vec<[u32; 8]>, first: u32, cells: 
     for k in 0..nk {
         for j in 0..nj {
             for i in 0..ni {
-                elements.push([
-                    id(i, j, k),
-                    id(i + 1, j, k),
-                    id(i + 1, j + 1, k),
-                    id(i, j + 1, k),
-                    id(i, j, k + 1),
-                    id(i + 1, j, k + 1),
-                    id(i + 1, j + 1, k + 1),
-                    id(i, j + 1, k + 1),
-                ]);
+                elements.push(CELL_CORNERS.map(|[a, b, c]| id(i + a, j + b, k + c)));
             }
         }
     }

@@ -119,6 +119,11 @@ pub struct Workpiece {
     /// Growth of the element size per element away from the impact zone (default 1.2).
     pub growth_ratio: f64,
     #[serde(default)]
+    /// How the cells coarsen away from the impact zone: `Tensor` (default, the grid graded
+    /// per axis) or `Nested(layers: 3)` (2:1 blocks coarse along all three axes, with tied
+    /// nodes; docs/model.md "Plate mesh").
+    pub coarsening: Coarsening,
+    #[serde(default)]
     /// Hourglass control of the plate.
     pub hourglass: Hourglass,
     #[serde(default)]
@@ -1065,9 +1070,12 @@ impl AwjCase {
         let (size, mut zone) = (DVec3::from(w.size), DVec3::from(w.impact_zone));
         // An even number of cells across the zone in x and z, so that its centre lines are
         // node planes: the half and quarter models are then exact cuts of the whole mesh.
+        // (The nested mesh rounds its zone itself, to a multiple of 4 cells across x and z.)
         let h_zone = w.element_size * k;
-        for a in [0, 2] {
-            zone[a] = (2.0 * (0.5 * zone[a] / h_zone).round()).max(2.0) * h_zone;
+        if w.coarsening == Coarsening::Tensor {
+            for a in [0, 2] {
+                zone[a] = (2.0 * (0.5 * zone[a] / h_zone).round()).max(2.0) * h_zone;
+            }
         }
         let mid = DVec3::new(predicted.x, 0.0, predicted.z);
         let wp_min = mid + DVec3::new(-0.5 * size.x, -size.y, -0.5 * size.z);
@@ -1085,6 +1093,7 @@ impl AwjCase {
                     element_size: w.element_size * k,
                 }),
                 growth_ratio: w.growth_ratio,
+                coarsening: w.coarsening,
             },
             velocity: (self.traverse_speed, 0.0, 0.0),
             hourglass: w.hourglass,

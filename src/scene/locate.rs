@@ -387,10 +387,27 @@ impl Parser<'_> {
         self.s.get(self.i).copied()
     }
 
+    /// Bytes of the whitespace character at the cursor (0 if none): what RON skips,
+    /// `char::is_whitespace`, so also the vertical tab and Unicode spaces, which
+    /// `u8::is_ascii_whitespace` leaves out (a scene with one then parsed but could not be
+    /// located).
+    fn whitespace_len(&self) -> usize {
+        let rest = &self.s[self.i.min(self.s.len())..];
+        let head = &rest[..rest.len().min(4)];
+        let text = match std::str::from_utf8(head) {
+            Ok(t) => t,
+            Err(e) => std::str::from_utf8(&head[..e.valid_up_to()]).unwrap_or(""),
+        };
+        text.chars()
+            .next()
+            .filter(|c| c.is_whitespace())
+            .map_or(0, char::len_utf8)
+    }
+
     fn skip_ws(&mut self) {
         loop {
             match self.peek() {
-                Some(c) if c.is_ascii_whitespace() => self.i += 1,
+                Some(_) if self.whitespace_len() > 0 => self.i += self.whitespace_len(),
                 Some(b'/') if self.s.get(self.i + 1) == Some(&b'/') => {
                     while let Some(c) = self.peek() {
                         if c == b'\n' {
@@ -714,6 +731,18 @@ Scene(
         let src = "Scene(name: r#\"a \"quoted\" word\"#, s: \"\\\" escaped\", c: '(', r#type: 1)";
         assert_eq!(lexical_check(src), Ok(()));
         assert!(lexical_check("Scene(name: r##\"never\"#)").is_err());
+    }
+
+    /// RON skips every Unicode space (the vertical tab among them): so must the locator,
+    /// or a scene that parses has errors it cannot place (found by tests/fuzz.rs).
+    #[test]
+    fn a_vertical_tab_or_a_unicode_space_is_whitespace_here_too() {
+        for space in ["\u{b}", "\u{a0}", "\u{2028}"] {
+            let src = SRC.replace("name: \"ball\",", &format!("name: \"ball\",{space}"));
+            let map = SourceMap::parse(&src).expect("parses");
+            let path = FieldPath::root().field("bodies").index(0).field("mesh");
+            assert_eq!(map.locate_exact(&path).map(|(l, _)| l), Some(10));
+        }
     }
 
     #[test]

@@ -685,6 +685,9 @@ pub enum Mesh {
         #[serde(default = "default_growth_ratio")]
         /// Growth of the cell size per cell away from the refined zone (default 1.2).
         growth_ratio: f64,
+        #[serde(default)]
+        /// How the cells coarsen away from the refined zone. Default `Tensor`.
+        coarsening: Coarsening,
     },
     /// Ball meshed by the cube-to-sphere O-grid, cells about `element_size` at the surface.
     Sphere {
@@ -868,6 +871,32 @@ pub struct RefinedZone {
     pub max: Vec3,
     /// Largest cell edge inside it (m).
     pub element_size: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+/// How a box's cells coarsen away from its refined zone.
+pub enum Coarsening {
+    /// A tensor grid: along each axis the cells grow by `growth_ratio` per cell away from the
+    /// zone, so the zone's fine spacing along one axis runs through the whole box along the
+    /// others (every cell a box, every node shared).
+    #[default]
+    Tensor,
+    /// Nested blocks of cubes, each twice the size of the block inside it (`layers` cells
+    /// thick, at least 1), coarse along all three axes at once, then growing by
+    /// `growth_ratio` to `element_size`. The fine nodes on a coarser block's faces are tied
+    /// to them (hanging nodes, kerf_systems::solid::tied). The zone is rounded to whole
+    /// cells: a multiple of 4 across an axis where the box extends beyond it on both sides,
+    /// 2 where on one side. Keep the zone's edges away from where the body erodes: a tied
+    /// interface never becomes surface.
+    Nested {
+        /// Cells per level (default 3).
+        #[serde(default = "default_nested_layers")]
+        layers: u32,
+    },
+}
+
+fn default_nested_layers() -> u32 {
+    3
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]

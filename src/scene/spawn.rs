@@ -40,6 +40,8 @@ pub struct BodyReport {
     pub(crate) quality: MeshQuality,
     /// Nodes with a kinematic condition on some axis.
     pub constrained_nodes: usize,
+    /// Nodes tied to coarser faces (a nested mesh's hanging nodes).
+    pub tied_nodes: usize,
     /// Wave speed of the material at rest (m/s): longitudinal for solids, the sound speed for fluids.
     pub wave_speed_m_s: f64,
     /// For SPH bodies.
@@ -71,16 +73,29 @@ pub fn build_mesh(spec: &Mesh) -> (HexMesh, Vec<(usize, f64)>) {
             element_size,
             refined,
             growth_ratio,
-        } => (
-            mesh::graded_box(
-                DVec3::from(*min),
-                DVec3::from(*max),
-                *element_size,
-                refined.map(|z| (DVec3::from(z.min), DVec3::from(z.max), z.element_size)),
-                *growth_ratio,
-            ),
-            Vec::new(),
-        ),
+            coarsening,
+        } => {
+            let (min, max) = (DVec3::from(*min), DVec3::from(*max));
+            let mesh = match (coarsening, refined) {
+                (schema::Coarsening::Nested { layers }, Some(z)) => mesh::nested_box(
+                    min,
+                    max,
+                    *element_size,
+                    (DVec3::from(z.min), DVec3::from(z.max)),
+                    z.element_size,
+                    *growth_ratio,
+                    *layers,
+                ),
+                _ => mesh::graded_box(
+                    min,
+                    max,
+                    *element_size,
+                    refined.map(|z| (DVec3::from(z.min), DVec3::from(z.max), z.element_size)),
+                    *growth_ratio,
+                ),
+            };
+            (mesh, Vec::new())
+        }
         Mesh::Sphere {
             centre,
             radius,
@@ -935,11 +950,13 @@ fn spawn_solid(
     let body_mesh = BodyMesh {
         positions: &mesh.nodes,
         connectivity: &mesh.elements,
+        ties: &mesh.ties,
     };
-    let masses: Vec<f64> = lumped_masses(&body_mesh, density)
+    let mut masses: Vec<f64> = lumped_masses(&body_mesh, density)
         .into_iter()
         .map(|m| m * body.mass_scaling)
         .collect();
+    kerf_systems::solid::tied::transfer_masses(&mesh.ties, &mut masses);
     let body_id = BodyId(b as u16);
     let body_entity = world.spawn(body_id).id();
     let node_base = ws.node_count() as u32;
@@ -1063,6 +1080,7 @@ fn spawn_solid(
         mass_kg: mass,
         quality,
         constrained_nodes: constraints.iter().filter(|c| !c.is_free()).count(),
+        tied_nodes: mesh.ties.len(),
         wave_speed_m_s: material
             .moduli(&Default::default(), &probe)
             .wave_speed(density),
@@ -1321,6 +1339,7 @@ fn spawn_fluid(
         mass_kg: total_mass,
         quality: MeshQuality::default(),
         constrained_nodes: 0,
+        tied_nodes: 0,
         wave_speed_m_s: material.reference_sound_speed(),
         fluid: Some(FluidReport {
             particles: count,

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::KerfError;
 use crate::scene::awj::{AwjCase, JetSpeed, Shape};
-use crate::scene::schema::{ArtificialViscosity, Damage, JohnsonCook, Material};
+use crate::scene::schema::{ArtificialViscosity, Coarsening, Damage, JohnsonCook, Material};
 use crate::scene::{
     FieldPath, Issue, LocatedIssue, SceneError, SourceMap, locate_issues, ron_options, syntax_error,
 };
@@ -122,6 +122,9 @@ pub enum Param {
     WorkpieceStrength(f64, f64, f64, f64),
     /// The jet's run-up (s) before the particle is free (`jet.run_up`).
     RunUp(f64),
+    /// How the workpiece's mesh coarsens away from the impact zone (`workpiece.coarsening`:
+    /// `Tensor` or `Nested(layers: 3)`).
+    PlateMesh(Coarsening),
 }
 
 /// The levels of one parameter.
@@ -165,6 +168,8 @@ pub enum Levels {
     WorkpieceStrength(Vec<(f64, f64, f64, f64)>),
     /// Levels of [`Param::RunUp`].
     RunUp(Vec<f64>),
+    /// Levels of [`Param::PlateMesh`].
+    PlateMesh(Vec<Coarsening>),
 }
 
 /// Which parameter (chart axes, series and filters).
@@ -208,6 +213,8 @@ pub enum ParamKind {
     WorkpieceStrength,
     /// [`Param::RunUp`].
     RunUp,
+    /// [`Param::PlateMesh`].
+    PlateMesh,
 }
 
 /// A measured figure of a case.
@@ -276,6 +283,7 @@ impl Levels {
             Levels::JetTrim(v) => v.iter().map(|x| Param::JetTrim(*x)).collect(),
             Levels::TensionCutoff(v) => v.iter().map(|x| Param::TensionCutoff(*x)).collect(),
             Levels::RunUp(v) => v.iter().map(|x| Param::RunUp(*x)).collect(),
+            Levels::PlateMesh(v) => v.iter().map(|x| Param::PlateMesh(*x)).collect(),
             Levels::ViscositySwitch(v) => v.iter().map(|x| Param::ViscositySwitch(*x)).collect(),
             Levels::VariableSmoothing(v) => {
                 v.iter().map(|x| Param::VariableSmoothing(*x)).collect()
@@ -315,6 +323,7 @@ impl Param {
             Param::VariableSmoothing(_) => ParamKind::VariableSmoothing,
             Param::WorkpieceStrength(..) => ParamKind::WorkpieceStrength,
             Param::RunUp(_) => ParamKind::RunUp,
+            Param::PlateMesh(_) => ParamKind::PlateMesh,
         }
     }
 
@@ -363,6 +372,7 @@ impl Param {
                 }
             }
             Param::VariableSmoothing(on) => case.sph.variable_smoothing = on,
+            Param::PlateMesh(c) => case.workpiece.coarsening = c,
             Param::WorkpieceStrength(a, b, n, c) => {
                 let m = workpiece_johnson_cook(case)?;
                 m.yield_stress_pa = a;
@@ -396,6 +406,7 @@ impl Param {
             Param::WorkpieceStrength(a, b, n, c) => strength_value(a, b, n, c),
             Param::Jet(j) => jet_value(j),
             Param::Shape(s) => Value::Text(s.label().into()),
+            Param::PlateMesh(c) => plate_mesh_value(c),
         }
     }
 
@@ -419,6 +430,8 @@ impl Param {
             Param::JetTrim(on) => if on { "trim" } else { "untrimmed" }.into(),
             Param::TensionCutoff(v) => format!("pmin{}MPa", num(v * 1e-6)),
             Param::RunUp(v) => format!("runup{}us", num(v * 1e6)),
+            Param::PlateMesh(Coarsening::Tensor) => "tensor".into(),
+            Param::PlateMesh(Coarsening::Nested { layers }) => format!("nested{layers}"),
             Param::ViscositySwitch(on) => if on { "switch" } else { "alpha_const" }.into(),
             Param::VariableSmoothing(on) => if on { "h_var" } else { "h_const" }.into(),
             Param::WorkpieceStrength(a, b, n, c) => format!(
@@ -503,6 +516,7 @@ pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
             Value::Number(water_min_pressure_of(case).flatten().unwrap_or(f64::NAN))
         }
         ParamKind::RunUp => Value::Number(case.jet.as_ref().map_or(f64::NAN, |j| j.run_up)),
+        ParamKind::PlateMesh => plate_mesh_value(case.workpiece.coarsening),
         ParamKind::ViscositySwitch => {
             viscosity_switch_value(case.sph.artificial_viscosity.switch.is_some())
         }
@@ -530,6 +544,13 @@ fn erode_inverted_value(on: bool) -> Value {
 
 fn jet_trim_value(on: bool) -> Value {
     on_off(on, "trimmed jet", "untrimmed jet")
+}
+
+fn plate_mesh_value(c: Coarsening) -> Value {
+    Value::Text(match c {
+        Coarsening::Tensor => "tensor grid".into(),
+        Coarsening::Nested { layers } => format!("nested, {layers} layers"),
+    })
 }
 
 fn viscosity_switch_value(on: bool) -> Value {

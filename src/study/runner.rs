@@ -572,6 +572,7 @@ fn param_symbol(k: ParamKind) -> &'static str {
         ParamKind::PenaltyScale => "penalty",
         ParamKind::TensionCutoff => "p_min",
         ParamKind::RunUp => "run-up",
+        ParamKind::PlateMesh => "",
         ParamKind::ErodeInverted
         | ParamKind::JetTrim
         | ParamKind::ViscositySwitch
@@ -602,6 +603,7 @@ fn param_label(k: ParamKind) -> &'static str {
         ParamKind::VariableSmoothing => "smoothing length",
         ParamKind::WorkpieceStrength => "workpiece Johnson-Cook strength",
         ParamKind::RunUp => "jet run-up (s)",
+        ParamKind::PlateMesh => "plate mesh",
     }
 }
 
@@ -716,6 +718,8 @@ fn caption(chart: &Chart, all: &[(&Case, CaseResult)]) -> String {
     )
 }
 
+/// The parameters with a column in `results.csv`. The plate mesh has none (the studies
+/// shipped pin it for all their cases; a study that varies it names it in the case ids).
 const COLUMNS: [ParamKind; 19] = [
     ParamKind::VerticalDistance,
     ParamKind::RadialPosition,
@@ -760,6 +764,7 @@ fn column_name(k: ParamKind) -> &'static str {
         ParamKind::VariableSmoothing => "variable_smoothing",
         ParamKind::WorkpieceStrength => "workpiece_strength",
         ParamKind::RunUp => "jet_run_up_s",
+        ParamKind::PlateMesh => "plate_mesh",
     }
 }
 

@@ -202,6 +202,11 @@ pub fn rigid_walls(
         }
     }
     for (slot, body, x, v, m, mut force) in nodes.iter_mut() {
+        if m.0 <= 0.0 {
+            // A tied node (solid::tied) has no mass of its own to stop: it moves with its
+            // masters, which meet the wall themselves.
+            continue;
+        }
         for wall in walls.walls.iter_mut() {
             if !wall.acts_on(*body) {
                 continue;

@@ -39,7 +39,7 @@ type NodeQuery<'w, 's> = Query<
         &'static NodeSlot,
         &'static Mass,
         &'static Constraint,
-        &'static Force,
+        &'static mut Force,
         &'static mut Velocity,
         &'static mut Position,
     ),
@@ -66,7 +66,7 @@ pub fn central_difference(
             && it.next().is_none()
     });
     let sums: Vec<NodeSums> = if dense {
-        let (_, mass, constraint, force, mut velocity, mut position) =
+        let (_, mass, constraint, mut force, mut velocity, mut position) =
             nodes.contiguous_iter_mut().unwrap().next().unwrap();
         ws.node_pass(
             dt,
@@ -74,7 +74,7 @@ pub fn central_difference(
             NodeColumns {
                 mass,
                 constraint,
-                force,
+                force: &mut force,
                 velocity: &mut velocity,
                 position: &mut position,
             },
@@ -102,7 +102,7 @@ pub fn central_difference(
             NodeColumns {
                 mass: &m.mass,
                 constraint: &m.constraint,
-                force: &m.force,
+                force: &mut m.force,
                 velocity: &mut m.velocity,
                 position: &mut m.position,
             },

@@ -11,8 +11,10 @@ pub mod integrate;
 pub mod loads;
 pub mod rigid;
 pub mod stress_update;
+pub mod tied;
 mod workspace;
 
+pub use tied::{TiedFaces, TiedNode};
 pub use workspace::*;
 
 use bevy_ecs::prelude::*;

@@ -13,6 +13,7 @@ use bevy_ecs::prelude::*;
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::tied::{self, TiedFaces, TiedNode};
 use super::{hex8, hold, rigid};
 use crate::components::*;
 use crate::materials::MaterialTable;
@@ -347,8 +348,9 @@ pub struct NodeColumns<'a> {
     pub mass: &'a [Mass],
     /// Boundary conditions.
     pub constraint: &'a [Constraint],
-    /// Forces other than the internal and contact ones.
-    pub force: &'a [Force],
+    /// The whole force on each node (internal, contact and the rest); a tied node's is
+    /// moved to its masters here.
+    pub force: &'a mut [Force],
     /// Velocities at the half step.
     pub velocity: &'a mut [Velocity],
     /// Positions.
@@ -420,6 +422,11 @@ pub struct SolidWorkspace {
     /// Element faces (`hex8::FACES` order) that lie on a symmetry plane: never part of the
     /// exterior surface (no contact, no water images, not drawn).
     pub on_symmetry_plane: Vec<[bool; 6]>,
+    /// Element faces on a tied interface (a 2:1 coarsening, [`tied`]): inside the body,
+    /// never part of its surface.
+    pub on_tied_interface: Vec<[bool; 6]>,
+    /// The tied nodes of all bodies (node slots), in the bodies' order.
+    pub ties: Vec<TiedNode>,
 }
 
 /// Marks a face on the boundary of the mesh in [`SolidWorkspace::face_neighbour`].
@@ -431,6 +438,8 @@ pub struct BodyMesh<'a> {
     pub positions: &'a [DVec3],
     /// Element corners as indices into `positions`.
     pub connectivity: &'a [[u32; 8]],
+    /// Nodes tied to coarser faces (indices into `positions`; empty for a conforming mesh).
+    pub ties: &'a [TiedNode],
 }
 
 /// Lumped nodal masses of a mesh: `rho V0 / 8` from each element to each of its corners.
@@ -553,6 +562,7 @@ impl SolidWorkspace {
         self.eroded.reserve_exact(elements);
         self.face_neighbour.reserve_exact(elements);
         self.on_symmetry_plane.reserve_exact(elements);
+        self.on_tied_interface.reserve_exact(elements);
         self.node_entity.reserve_exact(nodes);
         self.node_body.reserve_exact(nodes);
         self.internal_force.reserve_exact(nodes);
@@ -588,6 +598,12 @@ impl SolidWorkspace {
             hold: None,
         });
         self.incidence = Incidence::build(self.node_count(), &self.connectivity);
+        self.ties.extend(
+            mesh.ties
+                .iter()
+                .filter_map(|t| t.remapped(|n| Some(n + node_base))),
+        );
+        let tied_faces = TiedFaces::new(&self.ties);
         // A face is shared when another element around its lowest-numbered node holds all
         // four of its nodes.
         for e in elements.start as usize..elements.end as usize {
@@ -609,8 +625,12 @@ impl SolidWorkspace {
                     })
                     .unwrap_or(NO_NEIGHBOUR);
             }
+            let tied = std::array::from_fn(|f| {
+                across[f] == NO_NEIGHBOUR && tied_faces.hides(hex8::FACES[f].map(|i| conn[i]))
+            });
             self.face_neighbour.push(across);
             self.on_symmetry_plane.push([false; 6]);
+            self.on_tied_interface.push(tied);
         }
         (nodes, elements)
     }
@@ -656,6 +676,8 @@ impl SolidWorkspace {
 
     /// The body's exterior faces as node-slot quads with outward normals: faces of live
     /// elements with no live element across. Deleting elements exposes the faces beneath.
+    /// Faces on a tied interface stay hidden even when an element beside them is deleted
+    /// (keep the coarsening away from where the body erodes).
     pub fn exterior_faces(&self, body: usize) -> Vec<[u32; 4]> {
         let b = &self.bodies[body];
         let mut faces = Vec::new();
@@ -665,7 +687,7 @@ impl SolidWorkspace {
             }
             for (f, local) in hex8::FACES.iter().enumerate() {
                 let across = self.face_neighbour[e][f];
-                if self.on_symmetry_plane[e][f] {
+                if self.on_symmetry_plane[e][f] || self.on_tied_interface[e][f] {
                     continue;
                 }
                 if across == NO_NEIGHBOUR || self.eroded[across as usize] {
@@ -881,6 +903,13 @@ impl SolidWorkspace {
             position,
         } = columns;
         let dt_avg = 0.5 * (dt_prev + dt);
+        tied::transfer_forces(
+            &self.ties,
+            force,
+            &mut self.internal_force,
+            &mut self.contact_force,
+        );
+        let force = &*force;
         let mut sums = Vec::with_capacity(self.bodies.len());
         for body in &self.bodies {
             let r = body.nodes.start as usize..body.nodes.end as usize;
@@ -964,6 +993,7 @@ impl SolidWorkspace {
                 self.rigid[k].centre_m += dt * h;
             }
         }
+        tied::follow_masters(&self.ties, velocity, position);
         sums
     }
 }
@@ -1016,6 +1046,7 @@ mod tests {
             BodyMesh {
                 positions: &positions,
                 connectivity: &connectivity,
+                ties: &[],
             },
             &vec![Entity::PLACEHOLDER; positions.len()],
             &[Entity::PLACEHOLDER; 3],

@@ -63,8 +63,24 @@ pub(super) fn check_mesh(c: &mut Checker, p: FieldPath, mesh: &Mesh) {
             element_size,
             refined,
             growth_ratio,
+            coarsening,
         } => {
             c.finite3(p.field("min"), "box min", *min);
+            if let crate::scene::schema::Coarsening::Nested { layers } = coarsening {
+                if refined.is_none() {
+                    c.fail(
+                        p.field("coarsening"),
+                        format!(
+                            "Nested(layers: {layers}) coarsens away from a refined zone: give `refined`, or leave `coarsening` out"
+                        ),
+                    );
+                } else if *layers == 0 {
+                    c.fail(
+                        p.field("coarsening").field("layers"),
+                        "Nested needs at least 1 layer of cells per level".to_string(),
+                    );
+                }
+            }
             c.finite3(p.field("max"), "box max", *max);
             let (lo, hi) = (components(*min), components(*max));
             if lo.iter().zip(hi).any(|(a, b)| *a >= b) {
