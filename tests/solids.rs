@@ -18,7 +18,18 @@ fn bar_geometry(scene: &kerf::scene::SceneFile) -> (f64, f64, f64) {
 
 /// Median of the wall's normal force over the middle half of the contact.
 fn plateau_force(file: &kerf::record::reader::RunFile, begin: f64, end: f64) -> f64 {
-    let (a, b) = (begin + 0.25 * (end - begin), begin + 0.75 * (end - begin));
+    median_wall_force(file, begin, end, (0.25, 0.75))
+}
+
+/// Median of the wall's normal force over the fractions `(from, to)` of the contact
+/// `[begin, end]`.
+fn median_wall_force(
+    file: &kerf::record::reader::RunFile,
+    begin: f64,
+    end: f64,
+    (from, to): (f64, f64),
+) -> f64 {
+    let (a, b) = (begin + from * (end - begin), begin + to * (end - begin));
     let mut f: Vec<f64> = file
         .stats
         .iter()
@@ -104,16 +115,7 @@ fn s1_plane_wave_crosses_nested_transitions() {
     let wall = &results.walls[0];
     let tc = wall.contact_duration_s.expect("the column left the wall");
     let (t0, t1) = (wall.first_contact_s.unwrap(), wall.contact_end_s.unwrap());
-    let quarter = |a: f64, b: f64| {
-        let mut f: Vec<f64> = file
-            .stats
-            .iter()
-            .filter(|s| s.time_s > t0 + a * (t1 - t0) && s.time_s < t0 + b * (t1 - t0))
-            .map(|s| s.walls[0].normal_force_n)
-            .collect();
-        f.sort_by(f64::total_cmp);
-        f[f.len() / 2] / area
-    };
+    let quarter = |a: f64, b: f64| median_wall_force(&file, t0, t1, (a, b)) / area;
     let sigma = rho * cd * v;
     let (early, late) = (quarter(0.25, 0.5), quarter(0.5, 0.75));
     let rebound = results.bodies[0].final_velocity_m_s[1];

@@ -44,10 +44,13 @@ struct AxisPlan {
 
 impl AxisPlan {
     fn coordinate(&self, key: i64) -> f64 {
-        match self.last.iter().find(|(k, _)| *k == key) {
-            Some(&(_, x)) if key.abs() >= GROWN_KEY => x,
-            _ => self.origin + key as f64 * self.h,
+        if key.abs() < GROWN_KEY {
+            return self.origin + key as f64 * self.h;
         }
+        self.last
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map_or(f64::NAN, |&(_, x)| x)
     }
 
     /// The keys of block `b`'s nodes along this axis.
