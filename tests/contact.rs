@@ -361,11 +361,10 @@ fn c2_water_pressure_on_a_fine_plate_under_a_steady_jet() {
 /// cells across the contact radius, as in S2), rebound speed within 2% of the impact speed.
 #[test]
 fn c1_hertz_sphere_on_elastic_block() {
-    let (e, nu) = (248e9f64, 0.3f64);
     check_hertz(
         "validation/c1_hertz_sphere_on_block.ron",
         "C1 Hertz on an elastic block",
-        e / (2.0 * (1.0 - nu * nu)),
+        garnet_pair_e_star(),
     );
 }
 
@@ -377,12 +376,18 @@ fn c1_hertz_sphere_on_elastic_block() {
 /// energy that comes back as rebound).
 #[test]
 fn c1_hertz_sphere_on_nested_block() {
-    let (e, nu) = (248e9f64, 0.3f64);
     check_hertz(
         "validation/c1_hertz_sphere_on_nested_block.ron",
         "C1 Hertz on the nested block",
-        e / (2.0 * (1.0 - nu * nu)),
+        garnet_pair_e_star(),
     );
+}
+
+/// The contact modulus of two garnet bodies (E 248 GPa, nu 0.3, as in the C1 scenes):
+/// E* = E / (2 (1 - nu^2)), two equal half-spaces.
+fn garnet_pair_e_star() -> f64 {
+    let (e, nu) = (248e9f64, 0.3f64);
+    e / (2.0 * (1.0 - nu * nu))
 }
 
 /// Runs a Hertz scene of the C1 sphere (garnet, R 5 mm, 20 m/s, a quarter by symmetry) and

@@ -16,6 +16,11 @@ fn bar_geometry(scene: &kerf::scene::SceneFile) -> (f64, f64, f64) {
     )
 }
 
+/// The dilatational (uniaxial-strain) wave speed sqrt(E (1-nu) / ((1+nu)(1-2nu) rho)) (m/s).
+fn dilatational_speed(rho: f64, e: f64, nu: f64) -> f64 {
+    (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * rho)).sqrt()
+}
+
 /// Median of the wall's normal force over the middle half of the contact.
 fn plateau_force(file: &kerf::record::reader::RunFile, begin: f64, end: f64) -> f64 {
     median_wall_force(file, begin, end, (0.25, 0.75))
@@ -80,7 +85,7 @@ fn s1_column_contact_time_at_dilatational_speed() {
     let scene = load_scene("validation/s1_column_dilatational.ron", &[]);
     let (rho, e, nu) = elastic(&scene);
     let (length, _, v) = bar_geometry(&scene);
-    let cd = (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * rho)).sqrt();
+    let cd = dilatational_speed(rho, e, nu);
     let (results, _) = run(scene, "s1_column");
     let tc = results.walls[0].contact_duration_s.unwrap();
     let rebound = results.bodies[0].final_velocity_m_s[1];
@@ -110,7 +115,7 @@ fn s1_plane_wave_crosses_nested_transitions() {
     let scene = load_scene("validation/s1_column_across_transitions.ron", &[]);
     let (rho, e, nu) = elastic(&scene);
     let (length, area, v) = bar_geometry(&scene);
-    let cd = (e * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * rho)).sqrt();
+    let cd = dilatational_speed(rho, e, nu);
     let (results, file) = run(scene, "s1_transitions");
     let wall = &results.walls[0];
     let tc = wall.contact_duration_s.expect("the column left the wall");

@@ -286,12 +286,7 @@ impl HexMesh {
         self.nodes.extend_from_slice(&other.nodes);
         self.elements
             .extend(other.elements.iter().map(|c| c.map(|n| n + base)));
-        self.ties.extend(
-            other
-                .ties
-                .iter()
-                .filter_map(|t| t.remapped(|n| Some(n + base))),
-        );
+        self.ties.extend(other.ties.iter().map(|t| t.shifted(base)));
     }
 
     /// Structured mesh of the tensor grid `xs x ys x zs` (coordinates along each axis).

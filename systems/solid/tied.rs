@@ -47,6 +47,12 @@ impl TiedNode {
         Some(t)
     }
 
+    /// The same tie in a numbering shifted by `base` (a mesh appended after `base` nodes).
+    pub fn shifted(&self, base: u32) -> Self {
+        self.remapped(|n| Some(n + base))
+            .expect("a shift keeps every node")
+    }
+
     /// The weighted mean of `values` over the masters.
     pub fn mean_of(&self, values: impl Fn(usize) -> DVec3) -> DVec3 {
         let sum = self

@@ -598,12 +598,11 @@ impl SolidWorkspace {
             hold: None,
         });
         self.incidence = Incidence::build(self.node_count(), &self.connectivity);
-        self.ties.extend(
-            mesh.ties
-                .iter()
-                .filter_map(|t| t.remapped(|n| Some(n + node_base))),
-        );
-        let tied_faces = TiedFaces::new(&self.ties);
+        let first_tie = self.ties.len();
+        self.ties
+            .extend(mesh.ties.iter().map(|t| t.shifted(node_base)));
+        // The body's own ties: its faces cannot lie on another body's interface.
+        let tied_faces = TiedFaces::new(&self.ties[first_tie..]);
         // A face is shared when another element around its lowest-numbered node holds all
         // four of its nodes.
         for e in elements.start as usize..elements.end as usize {
