@@ -318,3 +318,37 @@ pub type ElementBundle = (
     ElementState,
     MaterialState,
 );
+
+/// Whether `slots` is exactly `0, 1, 2, ...`: a query's rows in slot order, so that its
+/// component columns can stand for the workspace's slot arrays (the stages then run on
+/// them in place, or copy them in parallel).
+pub fn in_slot_order(slots: impl ExactSizeIterator<Item = u32>) -> bool {
+    slots.enumerate().all(|(i, s)| s as usize == i)
+}
+
+/// The read-only component columns of `query` when its rows are `n` rows of one table in
+/// slot order (the query's first item the slot component), else `None` (the caller then
+/// gathers row by row through the slots).
+macro_rules! dense_columns {
+    ($query:expr, $n:expr) => {
+        $query.contiguous_iter().ok().and_then(|mut tables| {
+            let first = tables.next()?;
+            (first.0.len() == $n
+                && tables.next().is_none()
+                && $crate::components::in_slot_order(first.0.iter().map(|s| s.0)))
+            .then_some(first)
+        })
+    };
+}
+pub(crate) use dense_columns;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slot_order_check() {
+        assert!(in_slot_order([0u32, 1, 2].into_iter()));
+        assert!(!in_slot_order([1u32, 0, 2].into_iter()));
+    }
+}

@@ -365,11 +365,27 @@ pub fn fluid_surface(
     let mut scratch = std::mem::take(&mut contact.scratch);
     scratch.resize(ws.node_count());
     let NodeScratch { x, v, held, .. } = &mut scratch;
-    for (slot, pos, vel, constraint) in nodes.iter() {
-        let s = slot.0 as usize;
-        x[s] = pos.0;
-        v[s] = vel.0;
-        held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+    if let Some((_, pos, vel, constraint)) = dense_columns!(nodes, ws.node_count()) {
+        // One table in slot order: the columns are copied in parallel.
+        (x.as_mut_slice(), pos)
+            .into_par_iter()
+            .with_min_len(4096)
+            .for_each(|(x, p)| *x = p.0);
+        (v.as_mut_slice(), vel)
+            .into_par_iter()
+            .with_min_len(4096)
+            .for_each(|(v, u)| *v = u.0);
+        (held.as_mut_slice(), constraint)
+            .into_par_iter()
+            .with_min_len(4096)
+            .for_each(|(h, c)| *h = c.0.map(|d| d == Dof::Velocity(0.0)));
+    } else {
+        for (slot, pos, vel, constraint) in nodes.iter() {
+            let s = slot.0 as usize;
+            x[s] = pos.0;
+            v[s] = vel.0;
+            held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+        }
     }
     let solid_body = solid_body_ids(&ws, &bodies);
     let surface = refresh_surface(&mut contact, &exterior, x, held, &solid_body);
@@ -611,12 +627,29 @@ type ContactParticle = (u32, DVec3, DVec3, f64, u16, f64);
 /// at omega dt0 = sqrt(scale) on that side alone, as the rule intends).
 fn gather_nodes(scratch: &mut NodeScratch, ws: &SolidWorkspace, nodes: &ContactNodes) {
     scratch.resize(ws.node_count());
-    for (slot, pos, vel, mass, constraint, _) in nodes.iter() {
-        let s = slot.0 as usize;
-        scratch.x[s] = pos.0;
-        scratch.v[s] = vel.0;
-        scratch.m[s] = mass.0;
-        scratch.held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+    if let Some((_, pos, vel, mass, constraint, _)) = dense_columns!(nodes, ws.node_count()) {
+        // One table in slot order: the columns are copied in parallel.
+        let NodeScratch { x, v, m, held, .. } = scratch;
+        (x.as_mut_slice(), pos)
+            .into_par_iter()
+            .zip(v.as_mut_slice().par_iter_mut().zip(vel))
+            .zip(m.as_mut_slice().par_iter_mut().zip(mass))
+            .zip(held.as_mut_slice().par_iter_mut().zip(constraint))
+            .with_min_len(4096)
+            .for_each(|((((x, p), (v, u)), (m, mass)), (h, c))| {
+                *x = p.0;
+                *v = u.0;
+                *m = mass.0;
+                *h = c.0.map(|d| d == Dof::Velocity(0.0));
+            });
+    } else {
+        for (slot, pos, vel, mass, constraint, _) in nodes.iter() {
+            let s = slot.0 as usize;
+            scratch.x[s] = pos.0;
+            scratch.v[s] = vel.0;
+            scratch.m[s] = mass.0;
+            scratch.held[s] = constraint.0.map(|d| d == Dof::Velocity(0.0));
+        }
     }
     for body in &ws.bodies {
         if let Some(k) = body.rigid {
@@ -632,6 +665,18 @@ fn gather_particles(
     particles: &ContactParticles,
 ) -> Vec<ContactParticle> {
     match sph {
+        Some(s) if dense_columns!(particles, s.particle_count()).is_some() => {
+            // One table in slot order: read in parallel, already in slot order.
+            let (slots, pos, vel, mass, _) = dense_columns!(particles, s.particle_count()).unwrap();
+            (slots, pos, vel, mass)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map(|(slot, pos, vel, mass)| {
+                    let fluid = s.fluid_of_slot(slot.0 as usize);
+                    (slot.0, pos.0, vel.0, mass.0, fluid.body.0, fluid.spacing_m)
+                })
+                .collect()
+        }
         Some(s) => {
             let mut p: Vec<_> = particles
                 .iter()
@@ -906,15 +951,41 @@ fn scatter_forces(
     particle_data: &[ContactParticle],
     particle_acc: &[DVec3],
 ) {
-    for (slot, _, _, _, _, mut force) in nodes.iter_mut() {
-        let s = slot.0 as usize;
-        let f = node_force[s];
-        if f != DVec3::ZERO {
-            force.0 += f;
-            ws.contact_force[s] += f;
+    let n = ws.node_count();
+    if dense_columns!(nodes, n).is_some() {
+        // One table in slot order: every node adds its own force, in parallel.
+        let (.., mut force) = nodes.contiguous_iter_mut().unwrap().next().unwrap();
+        (&mut force[..], &mut ws.contact_force[..n], node_force)
+            .into_par_iter()
+            .with_min_len(4096)
+            .for_each(|(force, contact, &f)| {
+                if f != DVec3::ZERO {
+                    force.0 += f;
+                    *contact += f;
+                }
+            });
+    } else {
+        for (slot, _, _, _, _, mut force) in nodes.iter_mut() {
+            let s = slot.0 as usize;
+            let f = node_force[s];
+            if f != DVec3::ZERO {
+                force.0 += f;
+                ws.contact_force[s] += f;
+            }
         }
     }
-    if !particle_data.is_empty() {
+    if dense_columns!(particles, particle_data.len()).is_some() {
+        // One table in slot order, and `particle_data` in the same order.
+        let (.., mut acc) = particles.contiguous_iter_mut().unwrap().next().unwrap();
+        (&mut acc[..], particle_acc)
+            .into_par_iter()
+            .with_min_len(4096)
+            .for_each(|(acc, &a)| {
+                if a != DVec3::ZERO {
+                    acc.0 += a;
+                }
+            });
+    } else if !particle_data.is_empty() {
         let index: std::collections::HashMap<u32, usize> = particle_data
             .iter()
             .enumerate()

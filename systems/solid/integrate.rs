@@ -8,7 +8,7 @@ use bevy_ecs::prelude::*;
 use crate::components::*;
 use crate::counters::StageTimings;
 use crate::resources::*;
-use crate::solid::{NodeColumns, NodeSums, SolidWorkspace, in_slot_order};
+use crate::solid::{NodeColumns, NodeSums, SolidWorkspace};
 
 /// Cumulative energy terms that are not stored in any element (J).
 ///
@@ -60,11 +60,7 @@ pub fn central_difference(
     let ws = &mut *ws;
     let n = ws.node_count();
     let (dt, dt_prev) = (clock.dt_s, clock.dt_prev_s);
-    let dense = nodes.contiguous_iter().is_ok_and(|mut it| {
-        it.next()
-            .is_some_and(|(slots, ..)| slots.len() == n && in_slot_order(slots.iter().map(|s| s.0)))
-            && it.next().is_none()
-    });
+    let dense = dense_columns!(nodes, n).is_some();
     let sums: Vec<NodeSums> = if dense {
         let (_, mass, constraint, mut force, mut velocity, mut position) =
             nodes.contiguous_iter_mut().unwrap().next().unwrap();

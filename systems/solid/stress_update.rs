@@ -15,7 +15,7 @@ use crate::counters::StageTimings;
 use crate::materials::MaterialTable;
 use crate::resources::*;
 use crate::solid::hex8::ElementFailure;
-use crate::solid::{ElementColumns, ElementSums, SolidWorkspace, in_slot_order};
+use crate::solid::{ElementColumns, ElementSums, SolidWorkspace};
 
 type NodeQuery<'w, 's> = Query<
     'w,
@@ -57,16 +57,8 @@ pub fn hex8_stress_update(
     let ws = &mut *ws;
     let dt = clock.dt_prev_s;
     let (n, ne) = (ws.node_count(), ws.element_count());
-    let nodes_dense = nodes.contiguous_iter().is_ok_and(|mut it| {
-        it.next()
-            .is_some_and(|(slots, ..)| slots.len() == n && in_slot_order(slots.iter().map(|s| s.0)))
-            && it.next().is_none()
-    });
-    let elements_dense = elements.contiguous_iter().is_ok_and(|mut it| {
-        it.next().is_some_and(|(slots, ..)| {
-            slots.len() == ne && in_slot_order(slots.iter().map(|s| s.0))
-        }) && it.next().is_none()
-    });
+    let nodes_dense = dense_columns!(nodes, n).is_some();
+    let elements_dense = dense_columns!(elements, ne).is_some();
 
     let sums = if nodes_dense && elements_dense {
         // The columns are the slot arrays: run on them in place.

@@ -454,11 +454,6 @@ pub fn lumped_masses(mesh: &BodyMesh, density: f64) -> Vec<f64> {
     mass
 }
 
-/// Whether `slots` is exactly `0, 1, 2, ...` (a query's rows in slot order).
-pub fn in_slot_order(slots: impl ExactSizeIterator<Item = u32>) -> bool {
-    slots.enumerate().all(|(i, s)| s as usize == i)
-}
-
 impl SolidWorkspace {
     /// "element 5 of body 'plate'": element slot `e` by its index within its body.
     pub fn element_label(&self, e: usize) -> String {
@@ -1066,11 +1061,5 @@ mod tests {
         assert_eq!(faces.len(), 12);
         let facing = |f: &[u32; 4], x: f64| f.iter().all(|&n| positions[n as usize].x == x);
         assert!(faces.iter().any(|f| facing(f, 1.0)) && faces.iter().any(|f| facing(f, 2.0)));
-    }
-
-    #[test]
-    fn slot_order_check() {
-        assert!(in_slot_order([0u32, 1, 2].into_iter()));
-        assert!(!in_slot_order([1u32, 0, 2].into_iter()));
     }
 }

@@ -5,6 +5,7 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::boundaries::reflect_from_wall;
 use super::workspace::SphWorkspace;
@@ -42,6 +43,105 @@ struct FluidSums {
     first_non_finite: Option<Entity>,
 }
 
+impl FluidSums {
+    /// The sums of `self`'s particles followed by `next`'s (the fastest is the first
+    /// particle of the largest speed, as in one sequential pass).
+    fn then(mut self, next: &FluidSums) -> FluidSums {
+        self.kinetic_before_j += next.kinetic_before_j;
+        self.kinetic_after_j += next.kinetic_after_j;
+        self.momentum += next.momentum;
+        if next.fastest.is_some()
+            && (next.max_speed_m_s > self.max_speed_m_s || self.fastest.is_none())
+        {
+            self.max_speed_m_s = next.max_speed_m_s;
+            self.fastest = next.fastest;
+        }
+        self.heat_j += next.heat_j;
+        self.external_j += next.external_j;
+        self.reflections += next.reflections;
+        self.first_non_finite = self.first_non_finite.or(next.first_non_finite);
+        self
+    }
+}
+
+/// One particle's step: what it reads and the components it writes.
+struct ParticleStep<'a> {
+    acc: DVec3,
+    rho: f64,
+    v: &'a mut DVec3,
+    x: &'a mut DVec3,
+    h: &'a mut f64,
+    heat: &'a mut f64,
+}
+
+/// The leapfrog of the particle in `slot`, its sums added to `sums` (per fluid); returns
+/// its kinetic energy (the mean of the half steps').
+fn advance(
+    ws: &SphWorkspace,
+    slot: usize,
+    (dt, dt_avg): (f64, f64),
+    p: ParticleStep,
+    sums: &mut [FluidSums],
+) -> f64 {
+    let fi = ws.particle_fluid[slot] as usize;
+    let fluid = &ws.fluids[fi];
+    let m = ws.slot_m[slot];
+    let sum = &mut sums[fi];
+    let v_old = *p.v;
+    let v_new = v_old + p.acc * dt_avg;
+    let mut x_new = *p.x + dt * (v_new + ws.xsph[slot]);
+    for axis in &ws.boundaries.periodic {
+        x_new[axis.axis] = axis.wrap(x_new[axis.axis]);
+    }
+    let mut v_final = v_new;
+    for wall in &ws.boundaries.mirrors {
+        if wall
+            .bodies
+            .as_ref()
+            .is_none_or(|b| b.contains(&fluid.body.0))
+            && reflect_from_wall(wall, &mut x_new, &mut v_final)
+        {
+            sum.reflections += 1;
+        }
+    }
+    if !(x_new.is_finite() && v_final.is_finite()) && sum.first_non_finite.is_none() {
+        sum.first_non_finite = Some(ws.particle_entity[slot]);
+    }
+    let v_mean = 0.5 * (v_old + v_new);
+    let (kinetic_before, kinetic_after) = (
+        0.5 * m * v_old.length_squared(),
+        0.5 * m * v_new.length_squared(),
+    );
+    sum.kinetic_before_j += kinetic_before;
+    sum.kinetic_after_j += kinetic_after;
+    sum.external_j += m * (p.acc - ws.internal_acc[slot]).dot(v_mean) * dt_avg;
+    // The heat of the balance is the kinetic energy the dissipative forces remove, with
+    // the same mid-step velocity as the kinetic energy (their pair-by-pair heating, used
+    // for `DissipatedEnergy`, sums to the same at the semi-discrete level).
+    sum.heat_j -= m * ws.dissipative_acc[slot].dot(v_mean) * dt_avg;
+    sum.momentum += m * v_final;
+    let speed = v_final.length();
+    if speed > sum.max_speed_m_s || sum.fastest.is_none() {
+        sum.max_speed_m_s = speed;
+        sum.fastest = Some(ws.particle_entity[slot]);
+    }
+    *p.heat += ws.heat_rate[slot] * dt_avg;
+    *p.v = v_final;
+    *p.x = x_new;
+    if ws.params.variable_smoothing {
+        *p.h = super::workspace::variable_smoothing_length(
+            fluid.h0_m,
+            fluid.material.density_kg_m3,
+            p.rho,
+        );
+    }
+    0.5 * (kinetic_before + kinetic_after)
+}
+
+/// Particles per chunk of the parallel leapfrog: fixed, so the sums are grouped the same
+/// way for any thread count.
+const LEAPFROG_CHUNK: usize = 2048;
+
 /// The particle leapfrog.
 #[allow(clippy::too_many_arguments)]
 pub fn leapfrog(
@@ -55,74 +155,70 @@ pub fn leapfrog(
     mut heat_trapezoid: Local<Vec<(f64, f64)>>,
 ) {
     let ws = &mut *ws;
-    let (dt, dt_avg) = (clock.dt_s, 0.5 * (clock.dt_prev_s + clock.dt_s));
-    let mut sums = vec![FluidSums::default(); ws.fluids.len()];
+    let steps = (clock.dt_s, 0.5 * (clock.dt_prev_s + clock.dt_s));
+    let fluids = ws.fluids.len();
+    let n = ws.particle_count();
     // Outlets book what a removed particle carried (kept only then).
-    let kept = if ws.outlets.is_empty() {
-        0
+    let kept = if ws.outlets.is_empty() { 0 } else { n };
+    let mut slot_kinetic = std::mem::take(&mut ws.slot_kinetic_j);
+    slot_kinetic.resize(kept, 0.0);
+    let dense = kept == 0 && dense_columns!(particles, n).is_some();
+    let ws_ref = &*ws;
+    let sums = if dense {
+        // One table in slot order: fixed chunks of the columns in parallel, their sums
+        // combined in chunk order.
+        let (_, acc, rho, mut v, mut x, mut h, mut heat) =
+            particles.contiguous_iter_mut().unwrap().next().unwrap();
+        let chunk_sums: Vec<Vec<FluidSums>> = v
+            .par_chunks_mut(LEAPFROG_CHUNK)
+            .zip(x.par_chunks_mut(LEAPFROG_CHUNK))
+            .zip(h.par_chunks_mut(LEAPFROG_CHUNK))
+            .zip(heat.par_chunks_mut(LEAPFROG_CHUNK))
+            .enumerate()
+            .map(|(c, (((v, x), h), heat))| {
+                let mut sums = vec![FluidSums::default(); fluids];
+                let lo = c * LEAPFROG_CHUNK;
+                for (i, (((v, x), h), heat)) in v.iter_mut().zip(x).zip(h).zip(heat).enumerate() {
+                    let slot = lo + i;
+                    let step = ParticleStep {
+                        acc: acc[slot].0,
+                        rho: rho[slot].0,
+                        v: &mut v.0,
+                        x: &mut x.0,
+                        h: &mut h.0,
+                        heat: &mut heat.0,
+                    };
+                    advance(ws_ref, slot, steps, step, &mut sums);
+                }
+                sums
+            })
+            .collect();
+        chunk_sums
+            .iter()
+            .fold(vec![FluidSums::default(); fluids], |all, chunk| {
+                all.iter().zip(chunk).map(|(a, b)| a.then(b)).collect()
+            })
     } else {
-        ws.particle_count()
-    };
-    ws.slot_kinetic_j.resize(kept, 0.0);
-    let variable_h = ws.params.variable_smoothing;
-    for (slot, acc, rho, mut v, mut x, mut h, mut heat) in particles.iter_mut() {
-        let s = slot.0 as usize;
-        let fi = ws.particle_fluid[s] as usize;
-        let fluid = &ws.fluids[fi];
-        let m = ws.slot_m[s];
-        let sum = &mut sums[fi];
-        let v_old = v.0;
-        let v_new = v_old + acc.0 * dt_avg;
-        let mut x_new = x.0 + dt * (v_new + ws.xsph[s]);
-        for axis in &ws.boundaries.periodic {
-            x_new[axis.axis] = axis.wrap(x_new[axis.axis]);
-        }
-        let mut v_final = v_new;
-        for wall in &ws.boundaries.mirrors {
-            if wall
-                .bodies
-                .as_ref()
-                .is_none_or(|b| b.contains(&fluid.body.0))
-                && reflect_from_wall(wall, &mut x_new, &mut v_final)
-            {
-                sum.reflections += 1;
+        let mut sums = vec![FluidSums::default(); fluids];
+        for (slot, acc, rho, mut v, mut x, mut h, mut heat) in particles.iter_mut() {
+            let s = slot.0 as usize;
+            let step = ParticleStep {
+                acc: acc.0,
+                rho: rho.0,
+                v: &mut v.0,
+                x: &mut x.0,
+                h: &mut h.0,
+                heat: &mut heat.0,
+            };
+            let kinetic = advance(ws_ref, s, steps, step, &mut sums);
+            if let Some(k) = slot_kinetic.get_mut(s) {
+                *k = kinetic;
             }
         }
-        if !(x_new.is_finite() && v_final.is_finite()) && sum.first_non_finite.is_none() {
-            sum.first_non_finite = Some(ws.particle_entity[s]);
-        }
-        let v_mean = 0.5 * (v_old + v_new);
-        let (kinetic_before, kinetic_after) = (
-            0.5 * m * v_old.length_squared(),
-            0.5 * m * v_new.length_squared(),
-        );
-        sum.kinetic_before_j += kinetic_before;
-        sum.kinetic_after_j += kinetic_after;
-        if let Some(k) = ws.slot_kinetic_j.get_mut(s) {
-            *k = 0.5 * (kinetic_before + kinetic_after);
-        }
-        sum.external_j += m * (acc.0 - ws.internal_acc[s]).dot(v_mean) * dt_avg;
-        // The heat of the balance is the kinetic energy the dissipative forces remove, with
-        // the same mid-step velocity as the kinetic energy (their pair-by-pair heating, used
-        // for `DissipatedEnergy`, sums to the same at the semi-discrete level).
-        sum.heat_j -= m * ws.dissipative_acc[s].dot(v_mean) * dt_avg;
-        sum.momentum += m * v_final;
-        let speed = v_final.length();
-        if speed > sum.max_speed_m_s || sum.fastest.is_none() {
-            sum.max_speed_m_s = speed;
-            sum.fastest = Some(ws.particle_entity[s]);
-        }
-        heat.0 += ws.heat_rate[s] * dt_avg;
-        v.0 = v_final;
-        x.0 = x_new;
-        if variable_h {
-            h.0 = super::workspace::variable_smoothing_length(
-                fluid.h0_m,
-                fluid.material.density_kg_m3,
-                rho.0,
-            );
-        }
-    }
+        sums
+    };
+    ws.slot_kinetic_j = slot_kinetic;
+    let dt_avg = steps.1;
 
     if let Some((i, e)) = sums
         .iter()

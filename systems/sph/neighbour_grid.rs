@@ -36,8 +36,6 @@ pub struct CellGrid {
     pub(crate) cell_start: Vec<u32>,
     /// Sorted position k -> input index.
     pub order: Vec<u32>,
-    /// Occupied-cell index of each sorted position.
-    pub cell_of_sorted: Vec<u32>,
     /// Hash table: slot -> cell index + 1 (0: empty); length a power of two. Empty while
     /// the dense array is in use.
     table: Vec<u32>,
@@ -75,7 +73,6 @@ impl CellGrid {
     pub(crate) fn rebuild(&mut self, points: &[DVec3], support: f64) {
         let n = points.len();
         self.order.clear();
-        self.cell_of_sorted.clear();
         self.cell_keys.clear();
         self.cell_start.clear();
         self.cell_start.push(0);
@@ -88,10 +85,13 @@ impl CellGrid {
             self.table.clear();
             return;
         }
-        let (lo, hi) = points.iter().fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
+        // (The smallest and largest coordinates are the same for any grouping.)
+        let empty = || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        let (lo, hi) = points
+            .par_iter()
+            .with_min_len(4096)
+            .fold(empty, |(lo, hi), p| (lo.min(*p), hi.max(*p)))
+            .reduce(empty, |(lo, hi), (l, h)| (lo.min(l), hi.max(h)));
         let extent = hi - lo;
         let mut cell = self.cell_m;
         while extent.max_element() / cell >= MAX_CELLS_PER_AXIS {
@@ -108,11 +108,13 @@ impl CellGrid {
         ];
         let mut keyed = std::mem::take(&mut self.keyed);
         keyed.clear();
-        keyed.extend(
+        let grid = &*self;
+        keyed.par_extend(
             points
-                .iter()
+                .par_iter()
                 .enumerate()
-                .map(|(i, p)| (self.key_of(*p), i as u32)),
+                .with_min_len(4096)
+                .map(|(i, p)| (grid.key_of(*p), i as u32)),
         );
         // (key, index) pairs are unique: the order is the same for any sort and thread count.
         keyed.par_sort_unstable();
@@ -126,19 +128,27 @@ impl CellGrid {
                 self.cell_keys.push(key);
                 last = key;
             }
-            self.cell_of_sorted.push(self.cell_keys.len() as u32 - 1);
         }
         self.cell_start.push(n as u32);
         let key_space = self.dims[0] * self.dims[1] * self.dims[2];
         if key_space <= DENSE_CELLS_PER_POINT * n as u64 + 4096 {
             self.dense_start.resize(key_space as usize + 1, 0);
-            let mut k = 0;
-            for (key, start) in self.dense_start.iter_mut().enumerate() {
-                while k < n && keyed[k].0 < key as u64 {
-                    k += 1;
-                }
-                *start = k as u32;
-            }
+            // In parallel blocks of keys: each block finds its first point by bisection,
+            // then walks the points forward.
+            self.dense_start
+                .par_chunks_mut(4096)
+                .enumerate()
+                .for_each(|(b, starts)| {
+                    let first_key = (b * 4096) as u64;
+                    let mut k = keyed.partition_point(|&(key, _)| key < first_key);
+                    for (j, start) in starts.iter_mut().enumerate() {
+                        let key = first_key + j as u64;
+                        while k < n && keyed[k].0 < key {
+                            k += 1;
+                        }
+                        *start = k as u32;
+                    }
+                });
             self.keyed = keyed;
             self.table.clear();
             return;
@@ -496,9 +506,13 @@ mod tests {
         let pts = points(1000, 99);
         let grid = CellGrid::build(&pts, 0.05);
         assert!(grid.cell_m >= 0.05 / CELLS_PER_SUPPORT);
-        for w in grid.cell_of_sorted.windows(2) {
-            assert!(w[0] <= w[1]);
-        }
+        // Sorted by cell: the keys of the sorted points never decrease.
+        let keys: Vec<u64> = grid
+            .order
+            .iter()
+            .map(|&i| grid.key_of(pts[i as usize]))
+            .collect();
+        assert!(keys.windows(2).all(|w| w[0] <= w[1]));
         // Sparse: the far outlier does not fill the space between with cells.
         assert!(grid.cell_count() <= pts.len());
         for (c, w) in grid.cell_keys.windows(2).enumerate() {

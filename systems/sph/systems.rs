@@ -38,16 +38,34 @@ pub fn neighbour_grid(mut ws: ResMut<SphWorkspace>, particles: GatherQuery) {
     ws.slot_h.resize(n, 0.0);
     ws.slot_rho.resize(n, 0.0);
     ws.slot_alpha.resize(n, 0.0);
-    for (slot, x, v, m, h, rho, alpha) in particles.iter() {
-        let s = slot.0 as usize;
-        ws.slot_x[s] = x.0;
-        ws.slot_v[s] = v.0;
-        ws.slot_m[s] = m.0;
-        ws.slot_h[s] = h.0;
-        ws.slot_rho[s] = rho.0;
-        ws.slot_alpha[s] = alpha.0;
+    if let Some((_, x, v, m, h, rho, alpha)) = dense_columns!(particles, n) {
+        // One table in slot order (no particle removed): its columns are copied in parallel.
+        copy_column(&mut ws.slot_x, x, |x| x.0);
+        copy_column(&mut ws.slot_v, v, |v| v.0);
+        copy_column(&mut ws.slot_m, m, |m| m.0);
+        copy_column(&mut ws.slot_h, h, |h| h.0);
+        copy_column(&mut ws.slot_rho, rho, |rho| rho.0);
+        copy_column(&mut ws.slot_alpha, alpha, |alpha| alpha.0);
+    } else {
+        for (slot, x, v, m, h, rho, alpha) in particles.iter() {
+            let s = slot.0 as usize;
+            ws.slot_x[s] = x.0;
+            ws.slot_v[s] = v.0;
+            ws.slot_m[s] = m.0;
+            ws.slot_h[s] = h.0;
+            ws.slot_rho[s] = rho.0;
+            ws.slot_alpha[s] = alpha.0;
+        }
     }
     ws.sort_and_list();
+}
+
+/// `dst[i] = value(&column[i])`, in parallel (each task writes its own slots).
+fn copy_column<C: Sync, T: Send>(dst: &mut [T], column: &[C], value: impl Fn(&C) -> T + Sync) {
+    dst.par_iter_mut()
+        .zip(column.par_iter())
+        .with_min_len(4096)
+        .for_each(|(d, c)| *d = value(c));
 }
 
 type WriteBackQuery<'w, 's> = Query<
@@ -100,7 +118,6 @@ pub fn kernel_sums(
 
     // Density and pressure of the real particles.
     let dt_prev = clock.dt_prev_s;
-    let mut bad: Option<usize> = None;
     // In parallel by slot into kept buffers (gather form), then stored by sorted position.
     let mut cavitation = std::mem::take(&mut ws.cavitation_density);
     cavitation.clear();
@@ -142,18 +159,11 @@ pub fn kernel_sums(
             ws_ref.slot_m[slot] * p / (rho * rho) * ws_ref.density_out[k].rate * dt_prev
         })
     };
-    for (slot, &[rho, p, c, alpha]) in eos.iter().enumerate() {
-        let k = ws.rank[slot] as usize;
-        if !(rho > 0.0 && p.is_finite()) && bad.is_none() {
-            bad = Some(slot);
-        }
-        let s = &mut ws.sorted;
-        s.rho[k] = rho;
-        s.p[k] = p;
-        s.c[k] = c;
-        s.p_over_rho2[k] = p / (rho * rho);
-        s.alpha[k] = alpha;
-    }
+    let bad = eos
+        .par_iter()
+        .with_min_len(4096)
+        .position_first(|&[rho, p, ..]| !(rho > 0.0 && p.is_finite()));
+    ws.store_equation_of_state(&eos, g);
     ws.eos_scratch = eos;
     if let Some(slot) = bad {
         let k = ws.rank[slot] as usize;
@@ -175,7 +185,6 @@ pub fn kernel_sums(
         });
         return;
     }
-    ws.refresh_ghosts(g);
 
     let fluids = ws.fluids.len();
     ws.chunk_forces = crate::with_kernel!(kernel, k => force_pass(
@@ -239,18 +248,39 @@ pub fn kernel_sums(
         }
     }
     ws.boundary_power_w = chunked_sum(0..n, |slot| force_out[rank[slot] as usize].boundary_power_w);
-    for (slot, mut rho, mut p, mut rate, mut acc, mut alpha) in particles.iter_mut() {
-        let s = slot.0 as usize;
+    // What a particle's components take from this step, by slot.
+    let results = |s: usize| {
         let k = ws.rank[s] as usize;
-        alpha.0 = ws.sorted.alpha[k];
-        rho.0 = ws.sorted.rho[k];
-        p.0 = ws.sorted.p[k];
-        if ws.is_held(s) {
-            rate.0 = 0.0;
-            acc.0 = DVec3::ZERO;
+        let (rate, acc) = if ws.is_held(s) {
+            (0.0, DVec3::ZERO)
         } else {
-            rate.0 = ws.density_out[k].rate;
-            acc.0 = ws.internal_acc[s] + g;
+            (ws.density_out[k].rate, ws.internal_acc[s] + g)
+        };
+        (
+            ws.sorted.rho[k],
+            ws.sorted.p[k],
+            rate,
+            acc,
+            ws.sorted.alpha[k],
+        )
+    };
+    if dense_columns!(particles, n).is_some() {
+        // One table in slot order: the columns are written in parallel, each row by itself.
+        let (_, mut rho, mut p, mut rate, mut acc, mut alpha) =
+            particles.contiguous_iter_mut().unwrap().next().unwrap();
+        rho.par_iter_mut()
+            .zip(p.par_iter_mut())
+            .zip(rate.par_iter_mut())
+            .zip(acc.par_iter_mut())
+            .zip(alpha.par_iter_mut())
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(s, ((((rho, p), rate), acc), alpha))| {
+                (rho.0, p.0, rate.0, acc.0, alpha.0) = results(s);
+            });
+    } else {
+        for (slot, mut rho, mut p, mut rate, mut acc, mut alpha) in particles.iter_mut() {
+            (rho.0, p.0, rate.0, acc.0, alpha.0) = results(slot.0 as usize);
         }
     }
 
@@ -324,7 +354,7 @@ pub fn kernel_sums(
             let c = ws.lists.of(k).len() as u32;
             // The local spacing: the initial one, shrunk where the fluid is compressed (an
             // expanding spray is not a clump).
-            let spacing = f.spacing_m * (rho0 / rho.max(rho0)).cbrt();
+            let spacing = f.spacing_m * super::workspace::compression_scale(rho0, rho);
             FluidSums {
                 max_density_error: (rho / rho0 - 1.0).abs(),
                 max_pressure_pa: p,

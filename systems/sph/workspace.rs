@@ -11,6 +11,7 @@
 
 use bevy_ecs::prelude::*;
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::boundaries::{FluidBoundaries, Ghost, GhostBuilder};
 use super::eos::FluidMaterial;
@@ -37,7 +38,16 @@ pub enum DensityMethod {
 /// cell size: in the jet-on-plate run the spray thins to 1% of rho0, h grew 4.6 times and
 /// the neighbour search took three quarters of the step.
 pub fn variable_smoothing_length(h0_m: f64, rho0: f64, rho: f64) -> f64 {
-    h0_m * (rho0 / rho.max(rho0)).cbrt()
+    h0_m * compression_scale(rho0, rho)
+}
+
+/// `(rho0 / max(rho, rho0))^(1/3)`: the factor by which compression shrinks a length, 1
+/// where the fluid is not compressed (or `rho` is not a number). The cube root is taken
+/// only for compressed particles: it is a slow library call, and most of a jet is at
+/// about its rest density.
+#[inline]
+pub fn compression_scale(rho0: f64, rho: f64) -> f64 {
+    if rho > rho0 { (rho0 / rho).cbrt() } else { 1.0 }
 }
 
 /// The scene's SPH method choices.
@@ -299,7 +309,12 @@ impl SphWorkspace {
     pub fn sort_and_list(&mut self) {
         let n = self.particle_count();
         self.slot_grad_scale.resize(n, 1.0);
-        let h_max = self.slot_h.iter().cloned().fold(0.0, f64::max);
+        let h_max = self
+            .slot_h
+            .par_iter()
+            .with_min_len(4096)
+            .cloned()
+            .reduce(|| 0.0, f64::max);
         let support = 2.0 * h_max;
         let fluid_body: Vec<u16> = self.fluids.iter().map(|f| f.body.0).collect();
         let particle_fluid = &self.particle_fluid;
@@ -452,49 +467,50 @@ impl SphWorkspace {
         };
     }
 
-    /// Copies density, pressure and sound speed of the real particles to their ghosts,
-    /// with the hydrostatic increment of the body force `gravity` for wall images.
-    pub fn refresh_ghosts(&mut self, gravity: DVec3) {
+    /// Stores each real particle's new density, pressure, sound speed and viscosity
+    /// coefficient (`eos[slot]`, from the equation of state) at its sorted position, and
+    /// copies them to its ghosts, with the hydrostatic increment of the body force
+    /// `gravity` for wall images. In gather form: every sorted position reads its source,
+    /// in parallel.
+    pub fn store_equation_of_state(&mut self, eos: &[[f64; 4]], gravity: DVec3) {
         let s = &mut self.sorted;
-        for k in 0..s.len() {
-            let c = s.chain[k];
-            if c == 0 {
-                continue;
-            }
-            let src = s.source[k] as usize;
-            let chain = &self.ghost_builder.chains[c as usize];
-            let (mut rho, mut p) = (s.rho[src], s.p[src]);
-            if gravity != DVec3::ZERO && !chain.is_periodic_only() {
-                let dx = s.x[k] - (s.x[src] + chain.periodic_shift);
-                let dp = rho * gravity.dot(dx);
-                p += dp;
-                rho += dp / (s.c[src] * s.c[src]);
-            }
-            s.rho[k] = rho;
-            s.p[k] = p;
-            s.c[k] = s.c[src];
-            s.alpha[k] = s.alpha[src];
-            s.p_over_rho2[k] = p / (rho * rho);
-        }
+        let (x, chain, source) = (&s.x, &s.chain, &s.source);
+        let (slot_of, chains) = (&self.slot_of_sorted, &self.ghost_builder.chains);
+        s.rho
+            .par_iter_mut()
+            .zip(s.p.par_iter_mut())
+            .zip(s.c.par_iter_mut())
+            .zip(s.alpha.par_iter_mut())
+            .zip(s.p_over_rho2.par_iter_mut())
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(k, ((((rho, p), c), alpha), p_over_rho2))| {
+                [*rho, *p, *c, *alpha] = eos[slot_of[k] as usize];
+                let ghost = &chains[chain[k] as usize];
+                if chain[k] != 0 && gravity != DVec3::ZERO && !ghost.is_periodic_only() {
+                    let src = source[k] as usize;
+                    let dx = x[k] - (x[src] + ghost.periodic_shift);
+                    let dp = *rho * gravity.dot(dx);
+                    *p += dp;
+                    *rho += dp / (*c * *c);
+                }
+                *p_over_rho2 = *p / (*rho * *rho);
+            });
     }
 
     /// Sets the gradient normalization factors from the density pass just run: by slot for
     /// the next step, and (`now`) in the sorted arrays for this one.
     pub fn update_gradient_scale(&mut self, now: bool) {
         let n = self.particle_count();
-        for slot in 0..n {
-            let k = self.rank[slot] as usize;
-            self.slot_grad_scale[slot] =
-                super::kernel_sums::gradient_scale(self.density_out[k].gradient_moment);
-        }
+        self.slot_grad_scale.resize(n, 1.0);
+        let (rank, density_out) = (&self.rank, &self.density_out);
+        gather(&mut self.slot_grad_scale, |slot| {
+            super::kernel_sums::gradient_scale(density_out[rank[slot] as usize].gradient_moment)
+        });
         self.grad_scale_ready = true;
         if now {
-            let s = &mut self.sorted;
-            for k in 0..s.len() {
-                let src = s.source[k] as usize;
-                let slot = self.grid.order[src] as usize;
-                s.grad_scale[k] = self.slot_grad_scale[slot];
-            }
+            let (slot_of, scale) = (&self.slot_of_sorted, &self.slot_grad_scale);
+            gather(&mut self.sorted.grad_scale, |k| scale[slot_of[k] as usize]);
         }
     }
 
@@ -608,7 +624,6 @@ impl Sources<'_> {
 /// `dst[k] = value(k)` for every sorted position, in parallel (each task writes its own
 /// slots, so the result is the same for any thread count).
 fn gather<T: Send>(dst: &mut [T], value: impl Fn(usize) -> T + Sync) {
-    use rayon::prelude::*;
     dst.par_iter_mut()
         .enumerate()
         .with_min_len(4096)
