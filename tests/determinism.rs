@@ -98,6 +98,12 @@ fn gathering_by_slot_gives_the_same_bits_as_the_column_path() {
 
 /// Particle slot, position and velocity bits and the total energy bits after an SPH run.
 fn sph_state(threads: usize) -> (Vec<(u32, [u64; 6])>, u64) {
+    sph_run_state(threads, false)
+}
+
+/// [`sph_state`], with every third particle given a user's component when `split_tables`
+/// (their rows move to another table, so the stages go through the slots, not the columns).
+fn sph_run_state(threads: usize, split_tables: bool) -> (Vec<(u32, [u64; 6])>, u64) {
     // The tensile block while it clumps (any difference in summation order would grow),
     // 20^3 particles: enough for the pair loops to split over both threads.
     let scene = load_scene(
@@ -120,6 +126,18 @@ fn sph_state(threads: usize) -> (Vec<(u32, [u64; 6])>, u64) {
         ],
     );
     let mut sim = unrecorded(scene, threads);
+    if split_tables {
+        let world = sim.world_mut();
+        let tagged: Vec<_> = world
+            .query::<(bevy_ecs::entity::Entity, &ParticleSlot)>()
+            .iter(world)
+            .filter(|(_, s)| s.0 % 3 == 0)
+            .map(|(e, _)| e)
+            .collect();
+        for e in tagged {
+            world.entity_mut(e).insert(Tagged);
+        }
+    }
     let results = sim.run(|_| {}).unwrap();
     assert_eq!(results.status, "completed", "{}", results.reason);
     (
@@ -152,6 +170,21 @@ fn sph_one_and_two_threads_give_identical_bits() {
     assert!(
         a == b && ea == eb,
         "SPH results differ between 1 and 2 threads"
+    );
+}
+
+/// The SPH stages read and write the component columns in parallel when the particles are
+/// one table in slot order, and go row by row through the slots otherwise: the same
+/// particle bits either way. (The energy sums of the leapfrog are grouped by fixed chunks on
+/// the columns and sequentially otherwise, so only the particles are compared.)
+#[test]
+fn sph_columns_and_split_tables_give_identical_particle_bits() {
+    let (dense, _) = sph_run_state(2, false);
+    let (split, _) = sph_run_state(2, true);
+    assert_eq!(dense.len(), 8000);
+    assert!(
+        dense == split,
+        "SPH particles differ between the column and slot paths"
     );
 }
 
