@@ -9,6 +9,22 @@ use crate::common::*;
 #[derive(bevy_ecs::component::Component)]
 struct Tagged;
 
+/// Gives every third entity with slot component `S` (by slot) the user's [`Tagged`].
+fn tag_every_third<S: bevy_ecs::component::Component>(
+    world: &mut bevy_ecs::world::World,
+    slot: fn(&S) -> u32,
+) {
+    let tagged: Vec<_> = world
+        .query::<(bevy_ecs::entity::Entity, &S)>()
+        .iter(world)
+        .filter(|(_, s)| slot(s) % 3 == 0)
+        .map(|(e, _)| e)
+        .collect();
+    for e in tagged {
+        world.entity_mut(e).insert(Tagged);
+    }
+}
+
 type State = (Vec<(u32, [u64; 6])>, Vec<(u32, [u64; 6])>, u64);
 
 fn state(threads: usize) -> State {
@@ -25,21 +41,8 @@ fn run_state(threads: usize, split_tables: bool) -> State {
         // Every third node and element gets a component of the user's: their rows move to
         // other tables, so the stages must gather and scatter by slot.
         let world = sim.world_mut();
-        let nodes: Vec<_> = world
-            .query::<(bevy_ecs::entity::Entity, &NodeSlot)>()
-            .iter(world)
-            .filter(|(_, s)| s.0 % 3 == 0)
-            .map(|(e, _)| e)
-            .collect();
-        let elements: Vec<_> = world
-            .query::<(bevy_ecs::entity::Entity, &ElementSlot)>()
-            .iter(world)
-            .filter(|(_, s)| s.0 % 3 == 0)
-            .map(|(e, _)| e)
-            .collect();
-        for e in nodes.into_iter().chain(elements) {
-            world.entity_mut(e).insert(Tagged);
-        }
+        tag_every_third::<NodeSlot>(world, |s| s.0);
+        tag_every_third::<ElementSlot>(world, |s| s.0);
     }
     let results = sim.run(|_| {}).unwrap();
     assert_eq!(results.status, "stopped");
@@ -127,16 +130,7 @@ fn sph_run_state(threads: usize, split_tables: bool) -> (Vec<(u32, [u64; 6])>, u
     );
     let mut sim = unrecorded(scene, threads);
     if split_tables {
-        let world = sim.world_mut();
-        let tagged: Vec<_> = world
-            .query::<(bevy_ecs::entity::Entity, &ParticleSlot)>()
-            .iter(world)
-            .filter(|(_, s)| s.0 % 3 == 0)
-            .map(|(e, _)| e)
-            .collect();
-        for e in tagged {
-            world.entity_mut(e).insert(Tagged);
-        }
+        tag_every_third::<ParticleSlot>(sim.world_mut(), |s| s.0);
     }
     let results = sim.run(|_| {}).unwrap();
     assert_eq!(results.status, "completed", "{}", results.reason);
