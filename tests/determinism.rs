@@ -17,7 +17,7 @@ fn tag_every_third<S: bevy_ecs::component::Component>(
     let tagged: Vec<_> = world
         .query::<(bevy_ecs::entity::Entity, &S)>()
         .iter(world)
-        .filter(|(_, s)| slot(s) % 3 == 0)
+        .filter(|(_, s)| slot(s).is_multiple_of(3))
         .map(|(e, _)| e)
         .collect();
     for e in tagged {
