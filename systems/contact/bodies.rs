@@ -664,32 +664,27 @@ fn gather_particles(
     sph: Option<&SphWorkspace>,
     particles: &ContactParticles,
 ) -> Vec<ContactParticle> {
-    match sph {
-        Some(s) if dense_columns!(particles, s.particle_count()).is_some() => {
-            // One table in slot order: read in parallel, already in slot order.
-            let (slots, pos, vel, mass, _) = dense_columns!(particles, s.particle_count()).unwrap();
-            (slots, pos, vel, mass)
-                .into_par_iter()
-                .with_min_len(4096)
-                .map(|(slot, pos, vel, mass)| {
-                    let fluid = s.fluid_of_slot(slot.0 as usize);
-                    (slot.0, pos.0, vel.0, mass.0, fluid.body.0, fluid.spacing_m)
-                })
-                .collect()
-        }
-        Some(s) => {
-            let mut p: Vec<_> = particles
-                .iter()
-                .map(|(slot, pos, vel, mass, _)| {
-                    let fluid = s.fluid_of_slot(slot.0 as usize);
-                    (slot.0, pos.0, vel.0, mass.0, fluid.body.0, fluid.spacing_m)
-                })
-                .collect();
-            p.sort_unstable_by_key(|q| q.0);
-            p
-        }
-        None => Vec::new(),
+    let Some(s) = sph else {
+        return Vec::new();
+    };
+    let contact_particle = |slot: &ParticleSlot, pos: &Position, vel: &Velocity, mass: &Mass| {
+        let fluid = s.fluid_of_slot(slot.0 as usize);
+        (slot.0, pos.0, vel.0, mass.0, fluid.body.0, fluid.spacing_m)
+    };
+    if let Some((slots, pos, vel, mass, _)) = dense_columns!(particles, s.particle_count()) {
+        // One table in slot order: read in parallel, already in slot order.
+        return (slots, pos, vel, mass)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|(slot, pos, vel, mass)| contact_particle(slot, pos, vel, mass))
+            .collect();
     }
+    let mut p: Vec<_> = particles
+        .iter()
+        .map(|(slot, pos, vel, mass, _)| contact_particle(slot, pos, vel, mass))
+        .collect();
+    p.sort_unstable_by_key(|q| q.0);
+    p
 }
 
 /// Searches every surface node and then every particle against the faces (in parallel,
