@@ -9,6 +9,18 @@ use rayon::prelude::*;
 /// Chunk length of [`chunked_reduce`]: independent of the thread count by design.
 pub const REDUCE_CHUNK: usize = 2048;
 
+/// Fewest rows a task of [`gather`] takes: a copy of fewer is not worth waking a thread.
+pub const MIN_ROWS_PER_TASK: usize = 4096;
+
+/// `dst[i] = value(i)` for every row, in parallel (each task writes its own rows, so the
+/// result is the same for any thread count).
+pub fn gather<T: Send>(dst: &mut [T], value: impl Fn(usize) -> T + Sync) {
+    dst.par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_ROWS_PER_TASK)
+        .for_each(|(i, d)| *d = value(i));
+}
+
 /// Deterministic map-reduce over `range`: `map(i)` for each index, combined with `combine`
 /// sequentially inside fixed chunks and then across chunks in order.
 pub fn chunked_reduce<T, M, C>(range: std::ops::Range<usize>, identity: T, map: M, combine: C) -> T

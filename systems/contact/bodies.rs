@@ -50,6 +50,7 @@ use rayon::prelude::*;
 use crate::components::*;
 use crate::counters::StageTimings;
 use crate::geometry::surface::{ClosestPoint, Face, FaceGrid, closest_on_quad};
+use crate::parallel::{MIN_ROWS_PER_TASK, gather};
 use crate::resources::*;
 use crate::solid::SolidWorkspace;
 use crate::solid::erosion::ExteriorFaces;
@@ -367,18 +368,9 @@ pub fn fluid_surface(
     let NodeScratch { x, v, held, .. } = &mut scratch;
     if let Some((_, pos, vel, constraint)) = dense_columns!(nodes, ws.node_count()) {
         // One table in slot order: the columns are copied in parallel.
-        (x.as_mut_slice(), pos)
-            .into_par_iter()
-            .with_min_len(4096)
-            .for_each(|(x, p)| *x = p.0);
-        (v.as_mut_slice(), vel)
-            .into_par_iter()
-            .with_min_len(4096)
-            .for_each(|(v, u)| *v = u.0);
-        (held.as_mut_slice(), constraint)
-            .into_par_iter()
-            .with_min_len(4096)
-            .for_each(|(h, c)| *h = c.0.map(|d| d == Dof::Velocity(0.0)));
+        gather(x, |i| pos[i].0);
+        gather(v, |i| vel[i].0);
+        gather(held, |i| constraint[i].0.map(|d| d == Dof::Velocity(0.0)));
     } else {
         for (slot, pos, vel, constraint) in nodes.iter() {
             let s = slot.0 as usize;
@@ -635,7 +627,7 @@ fn gather_nodes(scratch: &mut NodeScratch, ws: &SolidWorkspace, nodes: &ContactN
             .zip(v.as_mut_slice().par_iter_mut().zip(vel))
             .zip(m.as_mut_slice().par_iter_mut().zip(mass))
             .zip(held.as_mut_slice().par_iter_mut().zip(constraint))
-            .with_min_len(4096)
+            .with_min_len(MIN_ROWS_PER_TASK)
             .for_each(|((((x, p), (v, u)), (m, mass)), (h, c))| {
                 *x = p.0;
                 *v = u.0;
@@ -675,7 +667,7 @@ fn gather_particles(
         // One table in slot order: read in parallel, already in slot order.
         return (slots, pos, vel, mass)
             .into_par_iter()
-            .with_min_len(4096)
+            .with_min_len(MIN_ROWS_PER_TASK)
             .map(|(slot, pos, vel, mass)| contact_particle(slot, pos, vel, mass))
             .collect();
     }
@@ -952,7 +944,7 @@ fn scatter_forces(
         let (.., mut force) = nodes.contiguous_iter_mut().unwrap().next().unwrap();
         (&mut force[..], &mut ws.contact_force[..n], node_force)
             .into_par_iter()
-            .with_min_len(4096)
+            .with_min_len(MIN_ROWS_PER_TASK)
             .for_each(|(force, contact, &f)| {
                 if f != DVec3::ZERO {
                     force.0 += f;
@@ -974,7 +966,7 @@ fn scatter_forces(
         let (.., mut acc) = particles.contiguous_iter_mut().unwrap().next().unwrap();
         (&mut acc[..], particle_acc)
             .into_par_iter()
-            .with_min_len(4096)
+            .with_min_len(MIN_ROWS_PER_TASK)
             .for_each(|(acc, &a)| {
                 if a != DVec3::ZERO {
                     acc.0 += a;

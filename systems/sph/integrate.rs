@@ -11,6 +11,7 @@ use super::boundaries::reflect_from_wall;
 use super::workspace::SphWorkspace;
 use crate::components::*;
 use crate::counters::StageTimings;
+use crate::parallel::REDUCE_CHUNK;
 use crate::resources::*;
 use crate::solid::integrate::EnergyLedger;
 
@@ -138,10 +139,6 @@ fn advance(
     0.5 * (kinetic_before + kinetic_after)
 }
 
-/// Particles per chunk of the parallel leapfrog: fixed, so the sums are grouped the same
-/// way for any thread count.
-const LEAPFROG_CHUNK: usize = 2048;
-
 /// The particle leapfrog.
 #[allow(clippy::too_many_arguments)]
 pub fn leapfrog(
@@ -170,14 +167,14 @@ pub fn leapfrog(
         let (_, acc, rho, mut v, mut x, mut h, mut heat) =
             particles.contiguous_iter_mut().unwrap().next().unwrap();
         let chunk_sums: Vec<Vec<FluidSums>> = v
-            .par_chunks_mut(LEAPFROG_CHUNK)
-            .zip(x.par_chunks_mut(LEAPFROG_CHUNK))
-            .zip(h.par_chunks_mut(LEAPFROG_CHUNK))
-            .zip(heat.par_chunks_mut(LEAPFROG_CHUNK))
+            .par_chunks_mut(REDUCE_CHUNK)
+            .zip(x.par_chunks_mut(REDUCE_CHUNK))
+            .zip(h.par_chunks_mut(REDUCE_CHUNK))
+            .zip(heat.par_chunks_mut(REDUCE_CHUNK))
             .enumerate()
             .map(|(c, (((v, x), h), heat))| {
                 let mut sums = vec![FluidSums::default(); fluids];
-                let lo = c * LEAPFROG_CHUNK;
+                let lo = c * REDUCE_CHUNK;
                 for (i, (((v, x), h), heat)) in v.iter_mut().zip(x).zip(h).zip(heat).enumerate() {
                     let slot = lo + i;
                     let step = ParticleStep {

@@ -89,7 +89,7 @@ impl CellGrid {
         let empty = || (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         let (lo, hi) = points
             .par_iter()
-            .with_min_len(4096)
+            .with_min_len(crate::parallel::MIN_ROWS_PER_TASK)
             .fold(empty, |(lo, hi), p| (lo.min(*p), hi.max(*p)))
             .reduce(empty, |(lo, hi), (l, h)| (lo.min(l), hi.max(h)));
         let extent = hi - lo;
@@ -113,7 +113,7 @@ impl CellGrid {
             points
                 .par_iter()
                 .enumerate()
-                .with_min_len(4096)
+                .with_min_len(crate::parallel::MIN_ROWS_PER_TASK)
                 .map(|(i, p)| (grid.key_of(*p), i as u32)),
         );
         // (key, index) pairs are unique: the order is the same for any sort and thread count.
@@ -135,11 +135,12 @@ impl CellGrid {
             self.dense_start.resize(key_space as usize + 1, 0);
             // In parallel blocks of keys: each block finds its first point by bisection,
             // then walks the points forward.
+            const KEYS_PER_BLOCK: usize = 4096;
             self.dense_start
-                .par_chunks_mut(4096)
+                .par_chunks_mut(KEYS_PER_BLOCK)
                 .enumerate()
                 .for_each(|(b, starts)| {
-                    let first_key = (b * 4096) as u64;
+                    let first_key = (b * KEYS_PER_BLOCK) as u64;
                     let mut k = keyed.partition_point(|&(key, _)| key < first_key);
                     for (j, start) in starts.iter_mut().enumerate() {
                         let key = first_key + j as u64;

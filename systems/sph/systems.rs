@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use super::kernel_sums::{density_pass, force_pass};
 use super::workspace::{DensityMethod, SphWorkspace};
 use crate::components::*;
-use crate::parallel::{argmin, chunked_reduce, chunked_sum};
+use crate::parallel::{argmin, chunked_reduce, chunked_sum, gather};
 use crate::resources::*;
 
 type GatherQuery<'w, 's> = Query<
@@ -40,12 +40,12 @@ pub fn neighbour_grid(mut ws: ResMut<SphWorkspace>, particles: GatherQuery) {
     ws.slot_alpha.resize(n, 0.0);
     if let Some((_, x, v, m, h, rho, alpha)) = dense_columns!(particles, n) {
         // One table in slot order (no particle removed): its columns are copied in parallel.
-        copy_column(&mut ws.slot_x, x, |x| x.0);
-        copy_column(&mut ws.slot_v, v, |v| v.0);
-        copy_column(&mut ws.slot_m, m, |m| m.0);
-        copy_column(&mut ws.slot_h, h, |h| h.0);
-        copy_column(&mut ws.slot_rho, rho, |rho| rho.0);
-        copy_column(&mut ws.slot_alpha, alpha, |alpha| alpha.0);
+        gather(&mut ws.slot_x, |i| x[i].0);
+        gather(&mut ws.slot_v, |i| v[i].0);
+        gather(&mut ws.slot_m, |i| m[i].0);
+        gather(&mut ws.slot_h, |i| h[i].0);
+        gather(&mut ws.slot_rho, |i| rho[i].0);
+        gather(&mut ws.slot_alpha, |i| alpha[i].0);
     } else {
         for (slot, x, v, m, h, rho, alpha) in particles.iter() {
             let s = slot.0 as usize;
@@ -58,14 +58,6 @@ pub fn neighbour_grid(mut ws: ResMut<SphWorkspace>, particles: GatherQuery) {
         }
     }
     ws.sort_and_list();
-}
-
-/// `dst[i] = value(&column[i])`, in parallel (each task writes its own slots).
-fn copy_column<C: Sync, T: Send>(dst: &mut [T], column: &[C], value: impl Fn(&C) -> T + Sync) {
-    dst.par_iter_mut()
-        .zip(column.par_iter())
-        .with_min_len(4096)
-        .for_each(|(d, c)| *d = value(c));
 }
 
 type WriteBackQuery<'w, 's> = Query<
@@ -161,7 +153,7 @@ pub fn kernel_sums(
     };
     let bad = eos
         .par_iter()
-        .with_min_len(4096)
+        .with_min_len(crate::parallel::MIN_ROWS_PER_TASK)
         .position_first(|&[rho, p, ..]| !(rho > 0.0 && p.is_finite()));
     ws.store_equation_of_state(&eos, g);
     ws.eos_scratch = eos;
@@ -274,7 +266,7 @@ pub fn kernel_sums(
             .zip(acc.par_iter_mut())
             .zip(alpha.par_iter_mut())
             .enumerate()
-            .with_min_len(4096)
+            .with_min_len(crate::parallel::MIN_ROWS_PER_TASK)
             .for_each(|(s, ((((rho, p), rate), acc), alpha))| {
                 (rho.0, p.0, rate.0, acc.0, alpha.0) = results(s);
             });

@@ -20,6 +20,7 @@ use super::kernels::Kernel;
 use super::neighbour_grid::{CellGrid, NeighbourLists};
 use crate::components::BodyId;
 use crate::counters::SphCounters;
+use crate::parallel::gather;
 
 /// How density is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -312,7 +313,7 @@ impl SphWorkspace {
         let h_max = self
             .slot_h
             .par_iter()
-            .with_min_len(4096)
+            .with_min_len(crate::parallel::MIN_ROWS_PER_TASK)
             .cloned()
             .reduce(|| 0.0, f64::max);
         let support = 2.0 * h_max;
@@ -483,7 +484,7 @@ impl SphWorkspace {
             .zip(s.alpha.par_iter_mut())
             .zip(s.p_over_rho2.par_iter_mut())
             .enumerate()
-            .with_min_len(4096)
+            .with_min_len(crate::parallel::MIN_ROWS_PER_TASK)
             .for_each(|(k, ((((rho, p), c), alpha), p_over_rho2))| {
                 [*rho, *p, *c, *alpha] = eos[slot_of[k] as usize];
                 let ghost = &chains[chain[k] as usize];
@@ -619,13 +620,4 @@ impl Sources<'_> {
             Source::Ghost(g) => self.ghosts[g].source as usize,
         }
     }
-}
-
-/// `dst[k] = value(k)` for every sorted position, in parallel (each task writes its own
-/// slots, so the result is the same for any thread count).
-fn gather<T: Send>(dst: &mut [T], value: impl Fn(usize) -> T + Sync) {
-    dst.par_iter_mut()
-        .enumerate()
-        .with_min_len(4096)
-        .for_each(|(k, d)| *d = value(k));
 }
