@@ -197,16 +197,21 @@ pub struct ElementState {
 }
 
 /// State of the element's material: equivalent plastic strain, plastic strain rate (1/s),
-/// Johnson-Cook damage (the element erodes at 1) and plastic work per unit initial volume
-/// (J/m^3). Zero for elastic materials.
+/// damage (the element erodes at 1), the damage-initiation indicator of a softening
+/// material, and plastic work per unit initial volume (J/m^3). Zero for elastic materials.
 #[derive(Component, Clone, Copy, Debug, Default, PartialEq)]
 pub struct MaterialState {
     /// Equivalent (von Mises) plastic strain accumulated so far.
     pub equivalent_plastic_strain: f64,
     /// Equivalent plastic strain rate of the last step (1/s).
     pub plastic_strain_rate: f64,
-    /// Johnson-Cook damage, 0 (intact) to 1 (the element erodes).
+    /// Damage, 0 (intact) to 1 (the element erodes). Without damage evolution it is the
+    /// Johnson-Cook indicator `sum d eps_p / eps_f`; with evolution it is the softening
+    /// `omega` that scales the stress by `1 - omega` after initiation.
     pub damage: f64,
+    /// With damage evolution: the Johnson-Cook indicator `sum d eps_p / eps_f`; the
+    /// softening starts when it reaches 1. Zero otherwise.
+    pub damage_initiation: f64,
     /// Plastic work per unit initial volume so far (J/m^3).
     pub plastic_work_j_m3: f64,
 }

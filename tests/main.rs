@@ -7,6 +7,7 @@ mod cluster;
 mod common;
 mod contact;
 mod determinism;
+mod erosion;
 mod failure_modes;
 mod fluids;
 mod fuzz;

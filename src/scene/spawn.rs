@@ -1071,6 +1071,7 @@ fn spawn_solid(
         relative_volume_old: 1.0,
         density,
         bulk_viscosity_pa: 0.0,
+        initial_volume_m3: 1.0,
     };
     Some(BodyReport {
         name: body.name.clone(),

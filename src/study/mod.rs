@@ -27,6 +27,7 @@ use crate::scene::schema::{ArtificialViscosity, Coarsening, Damage, JohnsonCook,
 use crate::scene::{
     FieldPath, Issue, LocatedIssue, SceneError, SourceMap, locate_issues, ron_options, syntax_error,
 };
+use kerf_systems::materials::{DamageEvolution, NonPositiveFailureStrain};
 
 /// A study file.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -125,6 +126,12 @@ pub enum Param {
     /// How the workpiece's mesh coarsens away from the impact zone (`workpiece.coarsening`:
     /// `Tensor` or `Nested(layers: 3)`).
     PlateMesh(Coarsening),
+    /// What the workpiece's Johnson-Cook failure strain means where it is zero or less
+    /// (`damage.nonpositive_failure_strain`: `NoDamage` or `Fails`).
+    NonPositiveFailureStrain(NonPositiveFailureStrain),
+    /// The workpiece's damage evolution after initiation, by its fracture energy G_f
+    /// (J/m^2; `damage.evolution.fracture_energy`).
+    FractureEnergy(f64),
 }
 
 /// The levels of one parameter.
@@ -170,6 +177,10 @@ pub enum Levels {
     RunUp(Vec<f64>),
     /// Levels of [`Param::PlateMesh`].
     PlateMesh(Vec<Coarsening>),
+    /// Levels of [`Param::NonPositiveFailureStrain`].
+    NonPositiveFailureStrain(Vec<NonPositiveFailureStrain>),
+    /// Levels of [`Param::FractureEnergy`].
+    FractureEnergy(Vec<f64>),
 }
 
 /// Which parameter (chart axes, series and filters).
@@ -215,6 +226,10 @@ pub enum ParamKind {
     RunUp,
     /// [`Param::PlateMesh`].
     PlateMesh,
+    /// [`Param::NonPositiveFailureStrain`].
+    NonPositiveFailureStrain,
+    /// [`Param::FractureEnergy`].
+    FractureEnergy,
 }
 
 /// A measured figure of a case.
@@ -228,8 +243,12 @@ pub enum Metric {
     ReboundEnergy,
     /// Impact shift in the top plane from the straight-path point (m).
     ImpactShift,
-    /// Crater depth (m).
+    /// Crater depth (m): the deepest eroded or displaced element column.
     CraterDepth,
+    /// Crater depth of the interpolated surface (m; `impact.surface.depth_m`).
+    SurfaceCraterDepth,
+    /// Volume displaced below the plate's top (m^3; `impact.surface.displaced_volume_m3`).
+    DisplacedVolume,
     /// Crater width along x (m).
     CraterWidth,
     /// Wall time of the run (s).
@@ -284,6 +303,11 @@ impl Levels {
             Levels::TensionCutoff(v) => v.iter().map(|x| Param::TensionCutoff(*x)).collect(),
             Levels::RunUp(v) => v.iter().map(|x| Param::RunUp(*x)).collect(),
             Levels::PlateMesh(v) => v.iter().map(|x| Param::PlateMesh(*x)).collect(),
+            Levels::NonPositiveFailureStrain(v) => v
+                .iter()
+                .map(|x| Param::NonPositiveFailureStrain(*x))
+                .collect(),
+            Levels::FractureEnergy(v) => v.iter().map(|x| Param::FractureEnergy(*x)).collect(),
             Levels::ViscositySwitch(v) => v.iter().map(|x| Param::ViscositySwitch(*x)).collect(),
             Levels::VariableSmoothing(v) => {
                 v.iter().map(|x| Param::VariableSmoothing(*x)).collect()
@@ -324,6 +348,8 @@ impl Param {
             Param::WorkpieceStrength(..) => ParamKind::WorkpieceStrength,
             Param::RunUp(_) => ParamKind::RunUp,
             Param::PlateMesh(_) => ParamKind::PlateMesh,
+            Param::NonPositiveFailureStrain(_) => ParamKind::NonPositiveFailureStrain,
+            Param::FractureEnergy(_) => ParamKind::FractureEnergy,
         }
     }
 
@@ -373,6 +399,14 @@ impl Param {
             }
             Param::VariableSmoothing(on) => case.sph.variable_smoothing = on,
             Param::PlateMesh(c) => case.workpiece.coarsening = c,
+            Param::NonPositiveFailureStrain(v) => {
+                workpiece_damage(case)?.nonpositive_failure_strain = v
+            }
+            Param::FractureEnergy(g_f) => {
+                workpiece_damage(case)?.evolution = Some(DamageEvolution {
+                    fracture_energy_j_m2: g_f,
+                })
+            }
             Param::WorkpieceStrength(a, b, n, c) => {
                 let m = workpiece_johnson_cook(case)?;
                 m.yield_stress_pa = a;
@@ -398,7 +432,9 @@ impl Param {
             | Param::Friction(v)
             | Param::PenaltyScale(v)
             | Param::TensionCutoff(v)
+            | Param::FractureEnergy(v)
             | Param::RunUp(v) => Value::Number(v),
+            Param::NonPositiveFailureStrain(v) => nonpositive_failure_strain_value(v),
             Param::ErodeInverted(on) => erode_inverted_value(on),
             Param::JetTrim(on) => jet_trim_value(on),
             Param::ViscositySwitch(on) => viscosity_switch_value(on),
@@ -432,6 +468,13 @@ impl Param {
             Param::RunUp(v) => format!("runup{}us", num(v * 1e6)),
             Param::PlateMesh(Coarsening::Tensor) => "tensor".into(),
             Param::PlateMesh(Coarsening::Nested { layers }) => format!("nested{layers}"),
+            Param::NonPositiveFailureStrain(NonPositiveFailureStrain::NoDamage) => {
+                "epsf0_nodamage".into()
+            }
+            Param::NonPositiveFailureStrain(NonPositiveFailureStrain::Fails) => {
+                "epsf0_fails".into()
+            }
+            Param::FractureEnergy(v) => format!("gf{}kJ", num(v * 1e-3)),
             Param::ViscositySwitch(on) => if on { "switch" } else { "alpha_const" }.into(),
             Param::VariableSmoothing(on) => if on { "h_var" } else { "h_const" }.into(),
             Param::WorkpieceStrength(a, b, n, c) => format!(
@@ -517,6 +560,15 @@ pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
         }
         ParamKind::RunUp => Value::Number(case.jet.as_ref().map_or(f64::NAN, |j| j.run_up)),
         ParamKind::PlateMesh => plate_mesh_value(case.workpiece.coarsening),
+        ParamKind::NonPositiveFailureStrain => workpiece_damage_of(case)
+            .map_or(Value::Text("no damage".into()), |d| {
+                nonpositive_failure_strain_value(d.nonpositive_failure_strain)
+            }),
+        ParamKind::FractureEnergy => Value::Number(
+            workpiece_damage_of(case)
+                .and_then(|d| d.evolution)
+                .map_or(f64::NAN, |e| e.fracture_energy_j_m2),
+        ),
         ParamKind::ViscositySwitch => {
             viscosity_switch_value(case.sph.artificial_viscosity.switch.is_some())
         }
@@ -600,6 +652,17 @@ fn workpiece_johnson_cook(case: &mut AwjCase) -> Result<&mut JohnsonCook, String
             "the workpiece's material '{name}' is not Johnson-Cook"
         )),
     }
+}
+
+/// A failure-strain reading as a value: `eps_f <= 0 fails` or `eps_f <= 0 no damage`.
+fn nonpositive_failure_strain_value(v: NonPositiveFailureStrain) -> Value {
+    Value::Text(
+        match v {
+            NonPositiveFailureStrain::NoDamage => "eps_f <= 0 no damage",
+            NonPositiveFailureStrain::Fails => "eps_f <= 0 fails",
+        }
+        .into(),
+    )
 }
 
 /// The Johnson-Cook damage of the workpiece's material, if it has one.

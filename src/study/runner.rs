@@ -517,6 +517,11 @@ pub fn metric(r: &ResultsRecord, m: Metric) -> f64 {
         Metric::ReboundEnergy => i.rebound_kinetic_energy_j.unwrap_or(f64::NAN),
         Metric::ImpactShift => i.impact_shift_m.unwrap_or(f64::NAN),
         Metric::CraterDepth => i.crater_depth_m,
+        Metric::SurfaceCraterDepth => i.surface.as_ref().map_or(f64::NAN, |s| s.depth_m),
+        Metric::DisplacedVolume => i
+            .surface
+            .as_ref()
+            .map_or(f64::NAN, |s| s.displaced_volume_m3),
         Metric::CraterWidth => i.crater_width_m,
         Metric::WallTime => r.wall_time_s,
     }
@@ -529,6 +534,8 @@ fn metric_label(m: Metric) -> &'static str {
         Metric::ReboundEnergy => "rebound kinetic energy (J)",
         Metric::ImpactShift => "impact shift (m)",
         Metric::CraterDepth => "crater depth (m)",
+        Metric::SurfaceCraterDepth => "surface crater depth (m)",
+        Metric::DisplacedVolume => "displaced volume (m^3)",
         Metric::CraterWidth => "crater width (m)",
         Metric::WallTime => "wall time (s)",
     }
@@ -552,6 +559,7 @@ fn metric_chart_unit(m: Metric) -> (&'static str, f64) {
     match m {
         Metric::ImpactShift => ("impact shift (um)", 1e6),
         Metric::CraterDepth => ("crater depth (um)", 1e6),
+        Metric::SurfaceCraterDepth => ("surface crater depth (um)", 1e6),
         Metric::CraterWidth => ("crater width (um)", 1e6),
         m => (metric_label(m), 1.0),
     }
@@ -572,7 +580,8 @@ fn param_symbol(k: ParamKind) -> &'static str {
         ParamKind::PenaltyScale => "penalty",
         ParamKind::TensionCutoff => "p_min",
         ParamKind::RunUp => "run-up",
-        ParamKind::PlateMesh => "",
+        ParamKind::PlateMesh | ParamKind::NonPositiveFailureStrain => "",
+        ParamKind::FractureEnergy => "G_f",
         ParamKind::ErodeInverted
         | ParamKind::JetTrim
         | ParamKind::ViscositySwitch
@@ -604,6 +613,8 @@ fn param_label(k: ParamKind) -> &'static str {
         ParamKind::WorkpieceStrength => "workpiece Johnson-Cook strength",
         ParamKind::RunUp => "jet run-up (s)",
         ParamKind::PlateMesh => "plate mesh",
+        ParamKind::NonPositiveFailureStrain => "failure strain of zero or less",
+        ParamKind::FractureEnergy => "fracture energy G_f (J/m^2)",
     }
 }
 
@@ -765,6 +776,8 @@ fn column_name(k: ParamKind) -> &'static str {
         ParamKind::WorkpieceStrength => "workpiece_strength",
         ParamKind::RunUp => "jet_run_up_s",
         ParamKind::PlateMesh => "plate_mesh",
+        ParamKind::NonPositiveFailureStrain => "nonpositive_failure_strain",
+        ParamKind::FractureEnergy => "fracture_energy_j_m2",
     }
 }
 

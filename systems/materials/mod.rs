@@ -10,7 +10,9 @@ mod johnson_cook;
 mod mie_gruneisen;
 
 pub use elastic::LinearElastic;
-pub use johnson_cook::{JohnsonCook, JohnsonCookDamage, radial_return};
+pub use johnson_cook::{
+    DamageEvolution, JohnsonCook, JohnsonCookDamage, NonPositiveFailureStrain, radial_return,
+};
 pub use mie_gruneisen::MieGruneisen;
 
 use crate::components::MaterialState;
@@ -32,6 +34,9 @@ pub struct MaterialInput {
     /// Bulk viscosity pressure of this increment (Pa, positive in compression): its work
     /// belongs in the internal energy.
     pub bulk_viscosity_pa: f64,
+    /// The element's volume at the start of the run (m^3): its cube root is the length
+    /// over which a softening material spreads its fracture energy (the crack band).
+    pub initial_volume_m3: f64,
 }
 
 /// A constitutive law for solid elements.

@@ -431,6 +431,7 @@ pub fn update(
         relative_volume_old: history.volume_old_m3 / constants.initial_volume_m3,
         density,
         bulk_viscosity_pa: 0.0,
+        initial_volume_m3: constants.initial_volume_m3,
     };
 
     // Objective stress update: rotate the old stress with the spin (Jaumann rate), then let

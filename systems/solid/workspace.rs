@@ -506,6 +506,7 @@ impl SolidWorkspace {
                 relative_volume_old: g.volume / v0,
                 density: body.density * v0 / g.volume,
                 bulk_viscosity_pa: 0.0,
+                initial_volume_m3: v0,
             };
             let moduli = materials
                 .get(body.material)

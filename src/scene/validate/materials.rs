@@ -1,6 +1,7 @@
 //! The scene's materials: every model's constants in their physical ranges.
 
 use super::*;
+use kerf_systems::materials::NonPositiveFailureStrain;
 
 /// Every material: its constants finite and in range, an EOS or damage model where it has one.
 pub(super) fn check_materials(c: &mut Checker, scene: &Scene) {
@@ -91,6 +92,28 @@ pub(super) fn check_materials(c: &mut Checker, scene: &Scene) {
                                 d.failure_strain_floor
                             ),
                         );
+                    }
+                    if d.nonpositive_failure_strain == NonPositiveFailureStrain::Fails
+                        && d.failure_strain_floor > 0.0
+                    {
+                        c.fail(
+                            dp.field("nonpositive_failure_strain"),
+                            format!(
+                                "`Fails` acts where the failure strain is zero or less, which a failure_strain_floor of {} never allows: set the floor to 0 or drop `Fails`",
+                                d.failure_strain_floor
+                            ),
+                        );
+                    }
+                    if let Some(ev) = &d.evolution {
+                        let g_f = ev.fracture_energy_j_m2;
+                        if !(g_f > 0.0 && g_f < 1e7) {
+                            c.fail(
+                                dp.field("evolution").field("fracture_energy"),
+                                format!(
+                                    "the fracture energy G_f must lie in (0, 1e7) J/m^2 (metals: 1e3 to 1e6), got {g_f}"
+                                ),
+                            );
+                        }
                     }
                     // With these constants, does the failure strain ever allow damage?
                     if d.d1 + d.d2 * (d.d3 / 3.0).exp() <= 0.0 {
