@@ -175,3 +175,214 @@ fn describe(h: f64, r: &BarRun) {
         r.row
     );
 }
+
+const INDENTATION: &str = "validation/indentation_hardness.ron";
+
+/// One reading of the indentation: depth (m), contact radius (m), mean pressure (Pa).
+#[derive(Clone, Copy, Debug)]
+struct Indentation {
+    depth_m: f64,
+    contact_radius_m: f64,
+    mean_pressure_pa: f64,
+}
+
+/// Presses the rigid sphere of the indentation scene (with `edits`) into the block and reads
+/// the mean contact pressure when the depth passes each of `depths_m`.
+fn indent(edits: &[(&str, &str)], depths_m: &[f64]) -> Vec<Indentation> {
+    let scene = load_scene(INDENTATION, edits);
+    let Some(Body::Solid(sphere)) = scene.scene.bodies.first() else {
+        panic!("the indenter comes first");
+    };
+    let Mesh::Sphere { centre, radius, .. } = sphere.mesh else {
+        panic!("the indenter is a sphere");
+    };
+    let speed = -sphere.velocity.1;
+    let mut sim = unrecorded(scene, 2);
+    let row = top_row_along_x(sim.world_mut(), 1);
+    let mut readings = Vec::new();
+    while readings.len() < depths_m.len() {
+        sim.step().unwrap_or_else(|e| panic!("{e}"));
+        let t = sim.clock().time_s;
+        let centre_y = centre.1 - speed * t;
+        let depth = radius - centre_y;
+        if depth < depths_m[readings.len()] {
+            continue;
+        }
+        let world = sim.world_mut();
+        let force = world
+            .resource::<kerf::systems::contact::BodyContact>()
+            .pairs[0]
+            .force_on_first_n
+            .y
+            .abs();
+        let a = contact_radius(world, &row, centre_y, radius);
+        // The quarter model carries a quarter of the force on a quarter of the area.
+        readings.push(Indentation {
+            depth_m: depth,
+            contact_radius_m: a,
+            mean_pressure_pa: force / (0.25 * std::f64::consts::PI * a * a),
+        });
+    }
+    readings
+}
+
+/// The nodes of body `b`'s top face (y = 0) on the symmetry plane z = 0, by x.
+fn top_row_along_x(world: &mut World, b: usize) -> Vec<Entity> {
+    let ws = world.resource::<SolidWorkspace>();
+    let slots = ws.bodies[b].nodes.clone();
+    let entities: Vec<Entity> = slots.map(|n| ws.node_entity[n as usize]).collect();
+    let mut row: Vec<(f64, Entity)> = entities
+        .into_iter()
+        .filter_map(|e| {
+            let x = world.get::<Position>(e).unwrap().0;
+            (x.y.abs() < 1e-12 && x.z.abs() < 1e-12).then_some((x.x, e))
+        })
+        .collect();
+    row.sort_by(|a, b| a.0.total_cmp(&b.0));
+    row.into_iter().map(|(_, e)| e).collect()
+}
+
+/// Where the plate's top row leaves the sphere: the gap `y_sphere(r) - y` (negative where
+/// the penalty lets a node into the sphere) interpolated to zero between the last node in
+/// contact and the first one out.
+fn contact_radius(world: &World, row: &[Entity], centre_y: f64, radius: f64) -> f64 {
+    let gap_at = |e: Entity| {
+        let x = world.get::<Position>(e).unwrap().0;
+        let r = x.x.hypot(x.z);
+        let sphere_y = centre_y - (radius * radius - (r * r).min(radius * radius)).sqrt();
+        (r, sphere_y - x.y)
+    };
+    let points: Vec<(f64, f64)> = row.iter().map(|&e| gap_at(e)).collect();
+    let out = points
+        .iter()
+        .position(|&(_, g)| g > 0.0)
+        .expect("the contact stays inside the row");
+    assert!(out > 0, "the sphere's pole is not in contact");
+    let ((r0, g0), (r1, g1)) = (points[out - 1], points[out]);
+    r0 + (r1 - r0) * (-g0) / (g1 - g0)
+}
+
+/// Tabor's (1951) mean pressure of a fully plastic spherical indentation, `3 sigma(eps_r)`
+/// at the representative strain `eps_r = 0.2 a / R`, with the Johnson-Cook rate factor at
+/// the strain rate `v / a` of the scene's material.
+fn tabor_pressure(scene: &SceneFile, a: f64, radius: f64, rate: f64) -> f64 {
+    let Material::JohnsonCook(m) = &scene.scene.materials["al7075"] else {
+        panic!("the block is Johnson-Cook");
+    };
+    3.0 * m.flow_stress(0.2 * a / radius, rate)
+}
+
+/// The model's own hardness: the mean contact pressure of the rigid sphere pressed in at
+/// 4 m/s (a strain rate v / a of 1e4/s) within 15% of Tabor's 3 sigma(eps_r) (the issue's
+/// tolerance; Tabor's constant itself runs 2.8 to 3 over metals), at 60 um deep
+/// (a / R 0.35). Coarse: 40 um elements, 8 across the contact radius.
+#[test]
+fn indentation_pressure_is_three_times_the_flow_stress() {
+    let scene = load_scene(INDENTATION, &[]);
+    let readings = indent(&[], &[30e-6, 45e-6, 60e-6]);
+    for r in &readings {
+        let tabor = tabor_pressure(&scene, r.contact_radius_m, 1e-3, 4.0 / r.contact_radius_m);
+        println!(
+            "indentation {:.1} um: a {:.1} um, mean pressure {:.3} GPa, Tabor {:.3} GPa ({:+.1}%)",
+            r.depth_m * 1e6,
+            r.contact_radius_m * 1e6,
+            r.mean_pressure_pa * 1e-9,
+            tabor * 1e-9,
+            (r.mean_pressure_pa / tabor - 1.0) * 100.0
+        );
+    }
+    let last = readings.last().unwrap();
+    let tabor = tabor_pressure(
+        &scene,
+        last.contact_radius_m,
+        1e-3,
+        4.0 / last.contact_radius_m,
+    );
+    assert!(
+        (last.mean_pressure_pa / tabor - 1.0).abs() < 0.15,
+        "{:.3} GPa against {:.3} GPa",
+        last.mean_pressure_pa * 1e-9,
+        tabor * 1e-9
+    );
+}
+
+/// The hardness at three rates (docs/validation.md, "Indentation hardness"): without the
+/// rate term (C = 0, the quasi-static flow stress), against Tabor and the published Vickers
+/// hardness of 7075-T6 (HV 175, 1.72 GPa; within 15%); and at 40 and 400 m/s (v / a about
+/// 1e5 and 1e6/s), printed beside Tabor's pressure with the rate factor at v / a, where
+/// the block's inertia adds to the pressure.
+#[test]
+#[ignore = "three indentations, about 3 min; figures in docs/validation.md"]
+fn indentation_hardness_at_three_rates() {
+    let rate_free = indent(
+        &[(
+            "strain_rate_coefficient: 0.033",
+            "strain_rate_coefficient: 0.0",
+        )],
+        &[60e-6],
+    )[0];
+    let scene = load_scene(INDENTATION, &[]);
+    let tabor_static = tabor_pressure(&scene, rate_free.contact_radius_m, 1e-3, 0.0);
+    println!(
+        "rate-free: a {:.1} um, mean pressure {:.3} GPa, Tabor {:.3} GPa, HV 175 = 1.716 GPa",
+        rate_free.contact_radius_m * 1e6,
+        rate_free.mean_pressure_pa * 1e-9,
+        tabor_static * 1e-9
+    );
+    for (speed, end) in [("40.0", "1.51e-6"), ("400.0", "1.51e-7")] {
+        let velocity = format!("velocity: (0.0, -{speed}, 0.0)");
+        let time = format!("time: (end_time: {end})");
+        let r = indent(
+            &[
+                ("velocity: (0.0, -4.0, 0.0)", &velocity),
+                ("time: (end_time: 15.1e-6)", &time),
+            ],
+            &[60e-6],
+        )[0];
+        let v: f64 = speed.parse().unwrap();
+        let tabor = tabor_pressure(&scene, r.contact_radius_m, 1e-3, v / r.contact_radius_m);
+        println!(
+            "{speed} m/s: a {:.1} um, mean pressure {:.3} GPa, Tabor with the rate factor at v/a {:.3} GPa ({:+.1}%)",
+            r.contact_radius_m * 1e6,
+            r.mean_pressure_pa * 1e-9,
+            tabor * 1e-9,
+            (r.mean_pressure_pa / tabor - 1.0) * 100.0
+        );
+    }
+    assert!((rate_free.mean_pressure_pa / tabor_static - 1.0).abs() < 0.15);
+    assert!((rate_free.mean_pressure_pa / 1.716e9 - 1.0).abs() < 0.15);
+}
+
+/// Each reading of the failure strain is selectable from a scene: the ladder study's groups
+/// reach the expanded cases' workpiece damage (and the rest stays the base scene's).
+#[test]
+fn every_failure_model_of_the_ladder_reaches_its_cases() {
+    use kerf::systems::materials::NonPositiveFailureStrain::{Fails, NoDamage};
+    let study = kerf::study::StudyFile::load(scene_path("awj/erosion_ladder.ron"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(study.cases.len(), 40);
+    let damage = |group: &str| {
+        let case = &study.cases.iter().find(|c| c.group == group).unwrap().case;
+        let Material::JohnsonCook(m) = &case.materials[&case.workpiece.material] else {
+            panic!("not Johnson-Cook")
+        };
+        let d = m.damage.unwrap();
+        (
+            d.triaxiality_cutoff,
+            d.failure_strain_floor,
+            d.nonpositive_failure_strain,
+            d.evolution.map(|e| e.fracture_energy_j_m2),
+        )
+    };
+    assert_eq!(damage("a floor 90"), (-10.0, 0.2481, NoDamage, None));
+    assert_eq!(damage("b cutoff 45"), (-0.3333, 0.0, NoDamage, None));
+    assert_eq!(damage("c as written 90"), (-1000.0, 0.0, Fails, None));
+    assert_eq!(
+        damage("d crack band 45"),
+        (-10.0, 0.2481, NoDamage, Some(9e3))
+    );
+    assert_eq!(
+        damage("e cutoff crack band 90"),
+        (-0.3333, 0.0, NoDamage, Some(9e3))
+    );
+}
