@@ -78,13 +78,17 @@ fn trimming_the_jet_keeps_the_impact_velocity_within_one_percent() {
 
 #[test]
 fn the_particle_alone_erodes_the_plate_at_40_um() {
-    // At 60 um nothing erodes (the quick look above); at 40 um the sphere at 638 m/s digs in.
+    // At 60 um nothing erodes (the quick look above); at 40 um the sphere at 638 m/s digs in
+    // under the failure model of version 1 (the default erodes nothing here).
     let s = load_scene(
         "awj/default_no_jet.ron",
-        &[(
-            "    radial_position: 0.0,",
-            "    radial_position: 0.0,\n    resolution_scale: 2.0,",
-        )],
+        &[
+            (
+                "    radial_position: 0.0,",
+                "    radial_position: 0.0,\n    resolution_scale: 2.0,",
+            ),
+            FAILURE_MODEL_V1,
+        ],
     );
     let i = unrecorded(s, 2).run(|_| {}).unwrap().impact.unwrap();
     println!(
@@ -119,8 +123,9 @@ fn the_default_case_with_the_jet_erodes_at_30_um() {
     // The check on the default case itself (jet on): the slowed particle still
     // erodes the plate, at a lower impact velocity than it started with. The case is the
     // 30 um rung of `kerf converge` (same code path), which eroded 1.12e-12 m^3 at 402 m/s.
+    // The failure model of version 1, whose figure this was.
     let path = scene_path("awj/default.ron");
-    let base = SceneFile::load(&path).unwrap();
+    let base = load_scene("awj/default.ron", &[FAILURE_MODEL_V1]);
     let (case, _) = base.awj.clone().unwrap();
     let scene =
         SceneFile::from_awj_case(&path, base.source.clone(), case.at_element_size(30e-6)).unwrap();

@@ -243,8 +243,8 @@ fn top_row_along_x(world: &mut World, b: usize) -> Vec<Entity> {
 }
 
 /// Where the plate's top row leaves the sphere: the gap `y_sphere(r) - y` (negative where
-/// the penalty lets a node into the sphere) interpolated to zero between the last node in
-/// contact and the first one out.
+/// the penalty lets a node into the sphere) interpolated to zero between the outermost node
+/// in contact and the next one out.
 fn contact_radius(world: &World, row: &[Entity], centre_y: f64, radius: f64) -> f64 {
     let gap_at = |e: Entity| {
         let x = world.get::<Position>(e).unwrap().0;
@@ -253,12 +253,16 @@ fn contact_radius(world: &World, row: &[Entity], centre_y: f64, radius: f64) -> 
         (r, sphere_y - x.y)
     };
     let points: Vec<(f64, f64)> = row.iter().map(|&e| gap_at(e)).collect();
-    let out = points
+    // The outermost node in contact (at 400 m/s the pole may spring off for a step).
+    let last_in = points
         .iter()
-        .position(|&(_, g)| g > 0.0)
-        .expect("the contact stays inside the row");
-    assert!(out > 0, "the sphere's pole is not in contact");
-    let ((r0, g0), (r1, g1)) = (points[out - 1], points[out]);
+        .rposition(|&(_, g)| g <= 0.0)
+        .expect("some node is in contact");
+    assert!(
+        last_in + 1 < points.len(),
+        "the contact reaches the row's end"
+    );
+    let ((r0, g0), (r1, g1)) = (points[last_in], points[last_in + 1]);
     r0 + (r1 - r0) * (-g0) / (g1 - g0)
 }
 

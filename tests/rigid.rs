@@ -80,7 +80,9 @@ fn a_rigid_sphere_on_an_elastic_block_matches_hertz() {
     assert!(v_end[0] == 0.0 && v_end[2] == 0.0, "{v_end:?}");
 }
 
-/// The particle alone (no water) at `scale` times 20 um with the given model edits.
+/// The particle alone (no water) at `scale` times 20 um with the given model edits, under
+/// the failure model of version 1 (the default erodes nothing here, and the eroded volumes
+/// are what these model reductions are checked on).
 fn no_jet(scale: f64, rigid: bool, extra: &str) -> (ImpactResult, f64, String) {
     let edit = format!("    traverse_speed: 0.0,\n    resolution_scale: {scale},{extra}");
     let particle = format!("nominal_diameter: 180e-6,\n        rigid: {rigid},");
@@ -89,6 +91,7 @@ fn no_jet(scale: f64, rigid: bool, extra: &str) -> (ImpactResult, f64, String) {
         &[
             ("    traverse_speed: 0.0,", &edit),
             ("nominal_diameter: 180e-6,", &particle),
+            FAILURE_MODEL_V1,
         ],
     );
     let r = unrecorded(s, 2).run(|_| {}).unwrap();

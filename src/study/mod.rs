@@ -130,7 +130,8 @@ pub enum Param {
     /// (`damage.nonpositive_failure_strain`: `NoDamage` or `Fails`).
     NonPositiveFailureStrain(NonPositiveFailureStrain),
     /// The workpiece's damage evolution after initiation, by its fracture energy G_f
-    /// (J/m^2; `damage.evolution.fracture_energy`).
+    /// (J/m^2; `damage.evolution.fracture_energy`). 0: none, the element is deleted when the
+    /// indicator reaches 1 (the brittle limit of a vanishing fracture energy).
     FractureEnergy(f64),
 }
 
@@ -403,7 +404,7 @@ impl Param {
                 workpiece_damage(case)?.nonpositive_failure_strain = v
             }
             Param::FractureEnergy(g_f) => {
-                workpiece_damage(case)?.evolution = Some(DamageEvolution {
+                workpiece_damage(case)?.evolution = (g_f > 0.0).then_some(DamageEvolution {
                     fracture_energy_j_m2: g_f,
                 })
             }
@@ -567,7 +568,7 @@ pub fn value(case: &AwjCase, kind: ParamKind) -> Value {
         ParamKind::FractureEnergy => Value::Number(
             workpiece_damage_of(case)
                 .and_then(|d| d.evolution)
-                .map_or(f64::NAN, |e| e.fracture_energy_j_m2),
+                .map_or(0.0, |e| e.fracture_energy_j_m2),
         ),
         ParamKind::ViscositySwitch => {
             viscosity_switch_value(case.sph.artificial_viscosity.switch.is_some())

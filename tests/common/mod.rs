@@ -90,6 +90,15 @@ pub fn kerf(args: &[&str]) -> (Option<i32>, String, String) {
 }
 
 /// Relative difference `(measured - expected) / expected`.
+/// The edit of an AWJ scene's damage line that restores the failure model of version 1 of
+/// the study (docs/model.md, "The failure model": reading (a), the failure strain held at
+/// 0.2481 in compression down to a triaxiality of -10, no softening), for the tests of
+/// what erodes: the default reading erodes nothing under the particle without the jet.
+pub const FAILURE_MODEL_V1: (&str, &str) = (
+    "evolution: (fracture_energy: 9.0e3)",
+    "triaxiality_cutoff: -10.0, failure_strain_floor: 0.2481",
+);
+
 pub fn rel(measured: f64, expected: f64) -> f64 {
     (measured - expected) / expected
 }
