@@ -464,12 +464,16 @@ fn play_draws_the_crater_and_writes_the_paraview_series() {
     let rec = out_path("awj_pictures");
     let dir = rec.with_extension("d");
     let _ = std::fs::remove_dir_all(&dir);
+    // The failure model of version 1, so that the crater has deleted elements to leave out.
     let s = load_scene(
         "awj/default_no_jet.ron",
-        &[(
-            "    radial_position: 0.0,",
-            "    radial_position: 0.0,\n    resolution_scale: 3.0,",
-        )],
+        &[
+            (
+                "    radial_position: 0.0,",
+                "    radial_position: 0.0,\n    resolution_scale: 3.0,",
+            ),
+            FAILURE_MODEL_V1,
+        ],
     );
     let r = simulation(s, &rec, 2).run(|_| {}).unwrap();
     assert_eq!(r.status, "stopped", "{}", r.reason);

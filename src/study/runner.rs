@@ -916,16 +916,24 @@ mod tests {
     use super::*;
 
     /// The case of a study result made before the materials became newtype variants and
-    /// before the jet's `steady` (the first study case as the build of 17427db0 recorded
-    /// it, kept in tests/data): the same case as this build's, which writes both
-    /// differently.
+    /// before the jet's `steady` and the damage's `evolution` (the first study case as the
+    /// build of 17427db0 recorded it, kept in tests/data): the same case as this build's
+    /// with that build's settings, which it writes differently.
     #[test]
     fn a_case_written_by_an_older_build_is_the_same_case() {
         let study = StudyFile::load("scenes/awj/study.ron").unwrap();
         let mut case = study.cases[0].clone();
-        super::super::Param::ResolutionScale(1.5)
-            .apply(&mut case.case)
-            .unwrap();
+        // That build's settings: 30 um and the failure model of version 1 (the default
+        // reading has changed since, docs/model.md "The failure model").
+        use super::super::Param;
+        for p in [
+            Param::ResolutionScale(1.5),
+            Param::TriaxialityCutoff(-10.0),
+            Param::FailureStrainFloor(0.2481),
+            Param::FractureEnergy(0.0),
+        ] {
+            p.apply(&mut case.case).unwrap();
+        }
         let key = case_key(&case);
         let older = std::fs::read_to_string(format!(
             "tests/data/study_case_{}_before_ee48192.ron",
