@@ -266,6 +266,12 @@ fn fidelity_charts_model_choices_and_resumes() {
     let (code, out, _) = kerf(&["check", "scenes/awj/default.ron"]);
     assert_eq!(code, Some(0));
     assert!(out.contains("model: "), "{out}");
+    // The plate's failure model, in words (docs/model.md, "The failure model").
+    assert!(
+        out.contains("failure: Johnson-Cook indicator; no damage below a triaxiality of -0.3333")
+            && out.contains("crack band, G_f 9000 J/m^2"),
+        "{out}"
+    );
 }
 
 /// Arguments that would do harm or mislead are refused by the parser or before anything is

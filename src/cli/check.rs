@@ -6,7 +6,7 @@ use super::thousands;
 use crate::error::KerfError;
 use crate::memory::bytes;
 use crate::scene::SceneFile;
-use crate::scene::schema::WallMethod;
+use crate::scene::schema::{Damage, Material, WallMethod};
 use crate::sim::{OutputTarget, SimOptions, Simulation};
 
 pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Result<i32, KerfError> {
@@ -86,6 +86,11 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
             q.volume_m3
         );
         println!("    constrained nodes: {}", thousands(b.constrained_nodes));
+        if let Some(Material::JohnsonCook(m)) = sim.scene().scene.materials.get(&b.material)
+            && let Some(d) = &m.damage
+        {
+            println!("    failure: {}", describe_failure(d));
+        }
         if b.tied_nodes > 0 {
             println!(
                 "    tied nodes (on the faces of coarser cells): {}",
@@ -205,6 +210,37 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
 }
 
 /// The values an AWJ case derives from what the engineer wrote.
+/// How a Johnson-Cook material fails, in words: its reading of the failure strain in
+/// compression and its softening (docs/model.md, "The failure model").
+fn describe_failure(d: &Damage) -> String {
+    use kerf_systems::materials::NonPositiveFailureStrain;
+    let mut parts = vec![format!(
+        "Johnson-Cook indicator; no damage below a triaxiality of {:.4}",
+        d.triaxiality_cutoff
+    )];
+    if d.failure_strain_floor > 0.0 {
+        parts.push(format!(
+            "failure strain at least {}",
+            d.failure_strain_floor
+        ));
+    }
+    parts.push(
+        match d.nonpositive_failure_strain {
+            NonPositiveFailureStrain::NoDamage => "no damage where eps_f <= 0",
+            NonPositiveFailureStrain::Fails => "failure at once where eps_f <= 0",
+        }
+        .into(),
+    );
+    parts.push(match d.evolution {
+        Some(e) => format!(
+            "at 1 the softening starts (crack band, G_f {} J/m^2 over the element's length), deletion at full damage",
+            e.fracture_energy_j_m2
+        ),
+        None => "deletion when it reaches 1".into(),
+    });
+    parts.join("; ")
+}
+
 fn print_awj(case: &crate::scene::awj::AwjCase, d: &crate::scene::awj::Derived) {
     use crate::scene::awj::{AbrasiveSpeed, JetSpeed};
     println!("AWJ case (derived values):");
