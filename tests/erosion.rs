@@ -284,30 +284,21 @@ fn tabor_pressure(scene: &SceneFile, a: f64, radius: f64, rate: f64) -> f64 {
 fn indentation_pressure_is_three_times_the_flow_stress() {
     let scene = load_scene(INDENTATION, &[]);
     let readings = indent(&[], &[30e-6, 45e-6, 60e-6]);
+    let mut ratio = f64::NAN;
     for r in &readings {
         let tabor = tabor_pressure(&scene, r.contact_radius_m, 1e-3, 4.0 / r.contact_radius_m);
+        ratio = r.mean_pressure_pa / tabor;
         println!(
             "indentation {:.1} um: a {:.1} um, mean pressure {:.3} GPa, Tabor {:.3} GPa ({:+.1}%)",
             r.depth_m * 1e6,
             r.contact_radius_m * 1e6,
             r.mean_pressure_pa * 1e-9,
             tabor * 1e-9,
-            (r.mean_pressure_pa / tabor - 1.0) * 100.0
+            (ratio - 1.0) * 100.0
         );
     }
-    let last = readings.last().unwrap();
-    let tabor = tabor_pressure(
-        &scene,
-        last.contact_radius_m,
-        1e-3,
-        4.0 / last.contact_radius_m,
-    );
-    assert!(
-        (last.mean_pressure_pa / tabor - 1.0).abs() < 0.15,
-        "{:.3} GPa against {:.3} GPa",
-        last.mean_pressure_pa * 1e-9,
-        tabor * 1e-9
-    );
+    // The deepest reading (the last printed) carries the assertion.
+    assert!((ratio - 1.0).abs() < 0.15, "against Tabor: {ratio:.3}");
 }
 
 /// The hardness at three rates (docs/validation.md, "Indentation hardness"): without the

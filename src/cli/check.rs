@@ -209,7 +209,6 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
     Ok(0)
 }
 
-/// The values an AWJ case derives from what the engineer wrote.
 /// How a Johnson-Cook material fails, in words: its reading of the failure strain in
 /// compression and its softening (docs/model.md, "The failure model").
 fn describe_failure(d: &Damage) -> String {
@@ -241,6 +240,7 @@ fn describe_failure(d: &Damage) -> String {
     parts.join("; ")
 }
 
+/// The values an AWJ case derives from what the engineer wrote.
 fn print_awj(case: &crate::scene::awj::AwjCase, d: &crate::scene::awj::Derived) {
     use crate::scene::awj::{AbrasiveSpeed, JetSpeed};
     println!("AWJ case (derived values):");
