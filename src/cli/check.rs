@@ -6,7 +6,8 @@ use super::thousands;
 use crate::error::KerfError;
 use crate::memory::bytes;
 use crate::scene::SceneFile;
-use crate::scene::schema::{Damage, Material, WallMethod};
+use crate::scene::schema::{Damage, Material, Scene, WallMethod};
+use crate::scene::spawn::BodyReport;
 use crate::sim::{OutputTarget, SimOptions, Simulation};
 
 pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Result<i32, KerfError> {
@@ -43,60 +44,7 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
         );
     }
     for b in sim.body_reports() {
-        if let Some(f) = &b.fluid {
-            println!(
-                "  {}: SPH fluid, {} particles, mass {:.4e} kg, material '{}' (sound speed {:.1} m/s), volume {:.4e} m^3",
-                b.name,
-                thousands(f.particles),
-                b.mass_kg,
-                b.material,
-                b.wave_speed_m_s,
-                f.volume_m3
-            );
-            println!(
-                "    spacing {:.4e} x {:.4e} x {:.4e} m, smoothing length {:.4e} m, {} neighbours per interior particle; \
-                 acoustic step {:.4e} s",
-                f.spacing_m[0],
-                f.spacing_m[1],
-                f.spacing_m[2],
-                f.smoothing_length_m,
-                f.lattice_neighbours,
-                f.initial_dt_s
-            );
-            continue;
-        }
-        let q = &b.quality;
-        println!(
-            "  {}: {} nodes, {} elements, mass {:.4e} kg, material '{}' (wave speed {:.1} m/s)",
-            b.name,
-            thousands(b.nodes),
-            thousands(b.elements),
-            b.mass_kg,
-            b.material,
-            b.wave_speed_m_s
-        );
-        println!(
-            "    element quality: min Jacobian ratio {:.3} (element {}), mean {:.3}; max aspect ratio {:.2}; edges {:.3e} .. {:.3e} m; volume {:.4e} m^3",
-            q.min_jacobian_ratio,
-            q.worst_element,
-            q.mean_jacobian_ratio,
-            q.max_aspect_ratio,
-            q.min_edge_m,
-            q.max_edge_m,
-            q.volume_m3
-        );
-        println!("    constrained nodes: {}", thousands(b.constrained_nodes));
-        if let Some(Material::JohnsonCook(m)) = sim.scene().scene.materials.get(&b.material)
-            && let Some(d) = &m.damage
-        {
-            println!("    failure: {}", describe_failure(d));
-        }
-        if b.tied_nodes > 0 {
-            println!(
-                "    tied nodes (on the faces of coarser cells): {}",
-                thousands(b.tied_nodes)
-            );
-        }
+        print_body(b, &sim.scene().scene);
     }
     for w in &walls {
         let method = match w.method {
@@ -207,6 +155,65 @@ pub fn check(scene: &Path, threads: Option<usize>, ignore_memory: bool) -> Resul
         println!("warning: {a}");
     }
     Ok(0)
+}
+
+/// One body's lines: its entities, mass and material; for a solid its element quality,
+/// constraints, failure model and tied nodes; for a fluid its lattice and acoustic step.
+fn print_body(b: &BodyReport, scene: &Scene) {
+    if let Some(f) = &b.fluid {
+        println!(
+            "  {}: SPH fluid, {} particles, mass {:.4e} kg, material '{}' (sound speed {:.1} m/s), volume {:.4e} m^3",
+            b.name,
+            thousands(f.particles),
+            b.mass_kg,
+            b.material,
+            b.wave_speed_m_s,
+            f.volume_m3
+        );
+        println!(
+            "    spacing {:.4e} x {:.4e} x {:.4e} m, smoothing length {:.4e} m, {} neighbours per interior particle; \
+             acoustic step {:.4e} s",
+            f.spacing_m[0],
+            f.spacing_m[1],
+            f.spacing_m[2],
+            f.smoothing_length_m,
+            f.lattice_neighbours,
+            f.initial_dt_s
+        );
+        return;
+    }
+    let q = &b.quality;
+    println!(
+        "  {}: {} nodes, {} elements, mass {:.4e} kg, material '{}' (wave speed {:.1} m/s)",
+        b.name,
+        thousands(b.nodes),
+        thousands(b.elements),
+        b.mass_kg,
+        b.material,
+        b.wave_speed_m_s
+    );
+    println!(
+        "    element quality: min Jacobian ratio {:.3} (element {}), mean {:.3}; max aspect ratio {:.2}; edges {:.3e} .. {:.3e} m; volume {:.4e} m^3",
+        q.min_jacobian_ratio,
+        q.worst_element,
+        q.mean_jacobian_ratio,
+        q.max_aspect_ratio,
+        q.min_edge_m,
+        q.max_edge_m,
+        q.volume_m3
+    );
+    println!("    constrained nodes: {}", thousands(b.constrained_nodes));
+    if let Some(Material::JohnsonCook(m)) = scene.materials.get(&b.material)
+        && let Some(d) = &m.damage
+    {
+        println!("    failure: {}", describe_failure(d));
+    }
+    if b.tied_nodes > 0 {
+        println!(
+            "    tied nodes (on the faces of coarser cells): {}",
+            thousands(b.tied_nodes)
+        );
+    }
 }
 
 /// How a Johnson-Cook material fails, in words: its reading of the failure strain in

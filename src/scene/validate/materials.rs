@@ -72,56 +72,7 @@ pub(super) fn check_materials(c: &mut Checker, scene: &Scene) {
                     );
                 }
                 if let Some(d) = &m.damage {
-                    let dp = p.field("damage");
-                    for (name, v) in [("d1", d.d1), ("d2", d.d2), ("d3", d.d3), ("d4", d.d4)] {
-                        if !v.is_finite() {
-                            c.fail(dp.field(name), format!("{name} must be finite, got {v}"));
-                        }
-                    }
-                    if !(d.triaxiality_cutoff.is_finite()) {
-                        c.fail(
-                            dp.field("triaxiality_cutoff"),
-                            "the triaxiality cut-off must be finite",
-                        );
-                    }
-                    if !(d.failure_strain_floor >= 0.0 && d.failure_strain_floor < 10.0) {
-                        c.fail(
-                            dp.field("failure_strain_floor"),
-                            format!(
-                                "the failure-strain floor must lie in [0, 10), got {}",
-                                d.failure_strain_floor
-                            ),
-                        );
-                    }
-                    if d.nonpositive_failure_strain == NonPositiveFailureStrain::Fails
-                        && d.failure_strain_floor > 0.0
-                    {
-                        c.fail(
-                            dp.field("nonpositive_failure_strain"),
-                            format!(
-                                "`Fails` acts where the failure strain is zero or less, which a failure_strain_floor of {} never allows: set the floor to 0 or drop `Fails`",
-                                d.failure_strain_floor
-                            ),
-                        );
-                    }
-                    if let Some(ev) = &d.evolution {
-                        let g_f = ev.fracture_energy_j_m2;
-                        if !(g_f > 0.0 && g_f < 1e7) {
-                            c.fail(
-                                dp.field("evolution").field("fracture_energy"),
-                                format!(
-                                    "the fracture energy G_f must lie in (0, 1e7) J/m^2 (metals: 1e3 to 1e6), got {g_f}"
-                                ),
-                            );
-                        }
-                    }
-                    // With these constants, does the failure strain ever allow damage?
-                    if d.d1 + d.d2 * (d.d3 / 3.0).exp() <= 0.0 {
-                        c.fail(
-                            dp.field("d1"),
-                            "the failure strain in uniaxial tension, D1 + D2 exp(D3/3), must be positive",
-                        );
-                    }
+                    check_damage(c, &p.field("damage"), d);
                 }
             }
             Material::Fluid {
@@ -177,5 +128,59 @@ pub(super) fn check_materials(c: &mut Checker, scene: &Scene) {
                 }
             }
         }
+    }
+}
+
+/// A Johnson-Cook damage model: its constants finite, its reading of the failure strain in
+/// compression consistent, its fracture energy in range (docs/model.md, "The failure model").
+fn check_damage(c: &mut Checker, dp: &FieldPath, d: &Damage) {
+    for (name, v) in [("d1", d.d1), ("d2", d.d2), ("d3", d.d3), ("d4", d.d4)] {
+        if !v.is_finite() {
+            c.fail(dp.field(name), format!("{name} must be finite, got {v}"));
+        }
+    }
+    if !(d.triaxiality_cutoff.is_finite()) {
+        c.fail(
+            dp.field("triaxiality_cutoff"),
+            "the triaxiality cut-off must be finite",
+        );
+    }
+    if !(d.failure_strain_floor >= 0.0 && d.failure_strain_floor < 10.0) {
+        c.fail(
+            dp.field("failure_strain_floor"),
+            format!(
+                "the failure-strain floor must lie in [0, 10), got {}",
+                d.failure_strain_floor
+            ),
+        );
+    }
+    if d.nonpositive_failure_strain == NonPositiveFailureStrain::Fails
+        && d.failure_strain_floor > 0.0
+    {
+        c.fail(
+            dp.field("nonpositive_failure_strain"),
+            format!(
+                "`Fails` acts where the failure strain is zero or less, which a failure_strain_floor of {} never allows: set the floor to 0 or drop `Fails`",
+                d.failure_strain_floor
+            ),
+        );
+    }
+    if let Some(ev) = &d.evolution {
+        let g_f = ev.fracture_energy_j_m2;
+        if !(g_f > 0.0 && g_f < 1e7) {
+            c.fail(
+                dp.field("evolution").field("fracture_energy"),
+                format!(
+                    "the fracture energy G_f must lie in (0, 1e7) J/m^2 (metals: 1e3 to 1e6), got {g_f}"
+                ),
+            );
+        }
+    }
+    // With these constants, does the failure strain ever allow damage?
+    if d.d1 + d.d2 * (d.d3 / 3.0).exp() <= 0.0 {
+        c.fail(
+            dp.field("d1"),
+            "the failure strain in uniaxial tension, D1 + D2 exp(D3/3), must be positive",
+        );
     }
 }
