@@ -292,3 +292,26 @@ fn rigid_particle_half_model_gives_identical_bits_on_one_and_two_threads() {
         "the rigid half model differs between 1 and 2 threads"
     );
 }
+
+/// The same with a sharp particle, the trapezoidal prism at 30 degrees (half model): the
+/// water's images and the contact search at its edges and corners, whose side is read from
+/// the pseudo-normals of the faces around them.
+#[test]
+fn prism_case_gives_identical_bits_on_one_and_two_threads() {
+    let prism = |c: &mut kerf::scene::awj::AwjCase| {
+        c.abrasive.shape = kerf::scene::awj::Shape::TrapezoidalPrism {
+            base_length: 164.3e-6,
+            height: 164.3e-6,
+            depth: 164.3e-6,
+            top_length: None,
+        };
+        c.impact_angle_deg = 30.0;
+    };
+    let (a, ea, ca) = awj_state(1, prism);
+    let (b, eb, cb) = awj_state(2, prism);
+    assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
+    assert!(
+        a == b && ea == eb,
+        "the prism case differs between 1 and 2 threads"
+    );
+}

@@ -17,4 +17,5 @@ mod plugins;
 mod recording;
 mod rigid;
 mod scenes;
+mod shapes;
 mod solids;

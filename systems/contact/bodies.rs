@@ -49,7 +49,7 @@ use rayon::prelude::*;
 
 use crate::components::*;
 use crate::counters::StageTimings;
-use crate::geometry::surface::{ClosestPoint, Face, FaceGrid, closest_on_quad};
+use crate::geometry::surface::{BoundaryFeature, ClosestPoint, Face, FaceGrid, closest_on_quad};
 use crate::parallel::{MIN_ROWS_PER_TASK, gather};
 use crate::resources::*;
 use crate::solid::SolidWorkspace;
@@ -307,16 +307,25 @@ fn search(
     let Some((_, f, mut c)) = nearest else {
         return Found::None;
     };
-    // In front of an edge or a corner (the nearest point on the face's boundary), the normal
-    // is the direction from that point: the same for either face of the edge, so a particle
-    // rounding the plate's rim is pushed away from the rim, not along whichever face's normal
-    // the search met first (which put energy into the jet-on-plate run).
-    if !c.inside && c.gap >= 0.0 {
+    // At an edge or a corner (the nearest point on the face's boundary), the normal is the
+    // direction from that point: the same for every face there, so a particle rounding the
+    // plate's rim is pushed away from the rim, not along whichever face's normal the search
+    // met first (which put energy into the jet-on-plate run). Whether the point is outside
+    // is the feature's pseudo-normal's to say, not the face's plane: water beside a prism's
+    // corner, behind the plane of the top face but outside the body, was taken as 27 um
+    // deep and its penalty threw the corner node through the particle (g6_a30_rp0mm).
+    if let Some(feature) = BoundaryFeature::of(&c.weights) {
         let d = p - c.point;
         let r = d.length();
+        let corners = |g: u32| {
+            let ids = faces[g as usize].nodes;
+            (ids, ids.map(|n| x[n as usize]))
+        };
         if r > 0.0 {
-            c.normal = d / r;
-            c.gap = r;
+            let pseudo = feature.pseudo_normal(faces[f as usize].nodes, candidates, corners);
+            let side = if d.dot(pseudo) > 0.0 { 1.0 } else { -1.0 };
+            c.normal = side * d / r;
+            c.gap = side * r;
         }
     }
     let depth = offset - c.gap;

@@ -102,6 +102,82 @@ pub fn closest_on_quad(p: DVec3, x: [DVec3; 4]) -> ClosestPoint {
     best.expect("four triangles").1
 }
 
+/// Where on a quad's outer boundary a closest point lies: the features between faces, where
+/// a face's own normal cannot say whether a point is outside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BoundaryFeature {
+    /// On the edge from corner `i` to the next corner `j` (counter-clockwise).
+    Edge(usize, usize),
+    /// On corner `i`.
+    Corner(usize),
+}
+
+impl BoundaryFeature {
+    /// The feature of a closest point from its corner weights: one corner weighted (a
+    /// corner), two neighbouring corners (an edge), or `None` for a point on the face (the
+    /// centroid spreads a quarter of its weight on every corner, so a point off the outer
+    /// boundary weighs all four; [`closest_on_triangle`] returns exact zeros on the boundary).
+    pub fn of(w: &[f64; 4]) -> Option<Self> {
+        let mut set = (0..4).filter(|&i| w[i] != 0.0);
+        match (set.next(), set.next(), set.next()) {
+            (Some(i), None, _) => Some(Self::Corner(i)),
+            (Some(0), Some(3), None) => Some(Self::Edge(3, 0)),
+            (Some(i), Some(j), None) => Some(Self::Edge(i, j)),
+            _ => None,
+        }
+    }
+
+    /// The feature's pseudo-normal (Baerentzen and Aanaes 2005, IEEE TVCG 11(3)): for an
+    /// edge the sum of the normals of the triangles on it, for a corner the normals of the
+    /// triangles at it weighted by their angles there, over the `candidates` faces that hold
+    /// it (`corners(face)`: its node slots and corner positions). For a closed surface the
+    /// sign of `(p - c) . n` is the sign of the distance of `p` from its nearest point `c`,
+    /// which neither face's own normal gives at a sharp edge. `nodes` are the node slots of
+    /// the face the closest point lies on; the faces around the feature must be among the
+    /// candidates (a broad phase with a margin of at least the point's distance holds them).
+    pub fn pseudo_normal(
+        self,
+        nodes: [u32; 4],
+        candidates: &[u32],
+        corners: impl Fn(u32) -> ([u32; 4], [DVec3; 4]),
+    ) -> DVec3 {
+        let mut sum = DVec3::ZERO;
+        for &g in candidates {
+            let (ids, x) = corners(g);
+            match self {
+                Self::Edge(i, j) => {
+                    let (a, b) = (nodes[i], nodes[j]);
+                    for k in 0..4 {
+                        let l = (k + 1) % 4;
+                        if (ids[k], ids[l]) == (a, b) || (ids[k], ids[l]) == (b, a) {
+                            sum += quad_triangle_normal(&x, k, l);
+                        }
+                    }
+                }
+                Self::Corner(i) => {
+                    let Some(k) = ids.iter().position(|&n| n == nodes[i]) else {
+                        continue;
+                    };
+                    let centre = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+                    let (next, prev) = ((k + 1) % 4, (k + 3) % 4);
+                    for (a, b, other) in [(k, next, next), (prev, k, prev)] {
+                        let angle = (x[other] - x[k]).angle_between(centre - x[k]);
+                        sum += angle * quad_triangle_normal(&x, a, b);
+                    }
+                }
+            }
+        }
+        sum
+    }
+}
+
+/// Unit normal of a quad's triangle from corner `i` to corner `j` and the centroid (the
+/// triangles [`closest_on_quad`] splits a face into).
+fn quad_triangle_normal(x: &[DVec3; 4], i: usize, j: usize) -> DVec3 {
+    let centre = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+    (x[j] - x[i]).cross(centre - x[i]).normalize_or_zero()
+}
+
 /// Centre and radius of a sphere around each face: a cheap lower bound on the distance
 /// from a point, to skip faces farther than the nearest found so far.
 pub fn bounding_spheres(faces: &[Face], x: &[DVec3]) -> Vec<(DVec3, f64)> {
@@ -312,5 +388,58 @@ mod tests {
                 assert!(cand.contains(&(f as u32)), "face {f} missing");
             }
         }
+    }
+
+    /// The unit cube's faces (outward, counter-clockwise from outside) over its 8 corners,
+    /// corner `i` at `(i & 1, i >> 1 & 1, i >> 2 & 1)`.
+    fn unit_cube() -> (Vec<DVec3>, Vec<[u32; 4]>) {
+        let x = (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64))
+            .collect();
+        let faces = vec![
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        (x, faces)
+    }
+
+    /// Beside a cube's edge and corner the nearest point lies on the edge or corner, and the
+    /// pseudo-normal says the point is outside.
+    #[test]
+    fn the_pseudo_normal_tells_the_side_at_an_edge_and_a_corner() {
+        let (x, faces) = unit_cube();
+        let all: Vec<u32> = (0..faces.len() as u32).collect();
+        let corners = |g: u32| {
+            let f = faces[g as usize];
+            (f, f.map(|n| x[n as usize]))
+        };
+        let nearest = |p: DVec3| {
+            let mut best: Option<(f64, usize, ClosestPoint)> = None;
+            for (g, f) in faces.iter().enumerate() {
+                let c = closest_on_quad(p, f.map(|n| x[n as usize]));
+                let d2 = (p - c.point).length_squared();
+                if best.as_ref().is_none_or(|b| d2 < b.0) {
+                    best = Some((d2, g, c));
+                }
+            }
+            best.unwrap()
+        };
+        let side = |p: DVec3| {
+            let (_, g, c) = nearest(p);
+            let feature = BoundaryFeature::of(&c.weights);
+            let n = feature.map(|f| f.pseudo_normal(faces[g], &all, corners));
+            (feature, n.map(|n| (p - c.point).dot(n) > 0.0))
+        };
+        // Beside the edge x = 1, z = 1, and beside the corner (1, 1, 1).
+        let (edge, outside) = side(DVec3::new(1.2, 0.5, 1.1));
+        assert!(matches!(edge, Some(BoundaryFeature::Edge(..))) && outside == Some(true));
+        let (corner, outside) = side(DVec3::new(1.3, 1.3, 1.05));
+        assert!(matches!(corner, Some(BoundaryFeature::Corner(_))) && outside == Some(true));
+        // On a face: no feature (the face's own normal decides).
+        assert_eq!(side(DVec3::new(0.5, 0.5, 1.2)).0, None);
     }
 }
