@@ -6,6 +6,7 @@ use glam::DVec3;
 use kerf::scene::SceneFile;
 use kerf::study::StudyFile;
 use kerf::systems::components::{Body, BodyId, Hex8, Position, SphParticle};
+use kerf::systems::solid::hex8::FACES;
 
 use crate::common::*;
 
@@ -46,14 +47,6 @@ fn particles_inside(world: &mut World, name: &str) -> usize {
         .iter()
         .map(|nodes| nodes.map(|n| positions.get(world, n).unwrap().0))
         .collect();
-    const FACES: [[usize; 4]; 6] = [
-        [0, 3, 2, 1],
-        [4, 5, 6, 7],
-        [0, 1, 5, 4],
-        [1, 2, 6, 5],
-        [2, 3, 7, 6],
-        [3, 0, 4, 7],
-    ];
     let planes: Vec<Vec<(DVec3, DVec3)>> = hexes
         .iter()
         .map(|x| {
