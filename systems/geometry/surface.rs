@@ -390,20 +390,24 @@ mod tests {
         }
     }
 
-    /// The unit cube's faces (outward, counter-clockwise from outside) over its 8 corners,
-    /// corner `i` at `(i & 1, i >> 1 & 1, i >> 2 & 1)`.
+    /// The unit cube as one hexahedron: its corners in the isoparametric order and its
+    /// faces as the element's ([`crate::solid::hex8::FACES`], outward).
     fn unit_cube() -> (Vec<DVec3>, Vec<[u32; 4]>) {
-        let x = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64))
-            .collect();
-        let faces = vec![
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
+        let x = [
+            (0, 0, 0),
+            (1, 0, 0),
+            (1, 1, 0),
+            (0, 1, 0),
+            (0, 0, 1),
+            (1, 0, 1),
+            (1, 1, 1),
+            (0, 1, 1),
+        ]
+        .map(|(a, b, c)| DVec3::new(a as f64, b as f64, c as f64))
+        .to_vec();
+        let faces = crate::solid::hex8::FACES
+            .map(|f| f.map(|i| i as u32))
+            .to_vec();
         (x, faces)
     }
 
