@@ -261,18 +261,20 @@ fn awj_state(threads: usize, edit: fn(&mut kerf::scene::awj::AwjCase)) -> (Vec<u
     (flat, results.total_energy_j.to_bits(), contacts)
 }
 
+/// [`awj_state`] on 1 and 2 threads: the particle has pressed on the plate (its peak
+/// contact force, bit for bit), and every bit agrees.
+fn awj_same_bits_on_one_and_two_threads(edit: fn(&mut kerf::scene::awj::AwjCase), what: &str) {
+    let (a, ea, ca) = awj_state(1, edit);
+    let (b, eb, cb) = awj_state(2, edit);
+    assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
+    assert!(a == b && ea == eb, "{what} differs between 1 and 2 threads");
+}
+
 #[test]
 fn coupled_awj_case_gives_identical_bits_on_one_and_two_threads() {
     let whole =
         |c: &mut kerf::scene::awj::AwjCase| c.symmetry = kerf::scene::awj::AwjSymmetry::None;
-    let (a, ea, ca) = awj_state(1, whole);
-    let (b, eb, cb) = awj_state(2, whole);
-    // The particle has pressed on the plate (its peak contact force, bit for bit).
-    assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
-    assert!(
-        a == b && ea == eb,
-        "the coupled AWJ case differs between 1 and 2 threads"
-    );
+    awj_same_bits_on_one_and_two_threads(whole, "the coupled AWJ case");
 }
 
 /// The same with the rigid particle and one symmetry plane (the half model: the particle
@@ -284,13 +286,7 @@ fn rigid_particle_half_model_gives_identical_bits_on_one_and_two_threads() {
         c.abrasive.rigid = true;
         c.symmetry = kerf::scene::awj::AwjSymmetry::Half;
     };
-    let (a, ea, ca) = awj_state(1, rigid_half);
-    let (b, eb, cb) = awj_state(2, rigid_half);
-    assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
-    assert!(
-        a == b && ea == eb,
-        "the rigid half model differs between 1 and 2 threads"
-    );
+    awj_same_bits_on_one_and_two_threads(rigid_half, "the rigid half model");
 }
 
 /// The same with a sharp particle, the trapezoidal prism at 30 degrees (half model): the
@@ -307,11 +303,5 @@ fn prism_case_gives_identical_bits_on_one_and_two_threads() {
         };
         c.impact_angle_deg = 30.0;
     };
-    let (a, ea, ca) = awj_state(1, prism);
-    let (b, eb, cb) = awj_state(2, prism);
-    assert!(ca > 0 && ca == cb, "peak contact force bits {ca} and {cb}");
-    assert!(
-        a == b && ea == eb,
-        "the prism case differs between 1 and 2 threads"
-    );
+    awj_same_bits_on_one_and_two_threads(prism, "the prism case");
 }

@@ -74,14 +74,13 @@ pub fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> ([f64; 3],
 
 /// Closest point of the quad `x` (corners counter-clockwise from outside) to `p`.
 pub fn closest_on_quad(p: DVec3, x: [DVec3; 4]) -> ClosestPoint {
-    let centre = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+    let centre = quad_centre(&x);
     let mut best: Option<(f64, ClosestPoint)> = None;
     for t in 0..4 {
         let (i, j) = (t, (t + 1) % 4);
         let (w, inside) = closest_on_triangle(p, x[i], x[j], centre);
         let point = w[0] * x[i] + w[1] * x[j] + w[2] * centre;
-        let n = (x[j] - x[i]).cross(centre - x[i]);
-        let normal = n.normalize_or_zero();
+        let normal = quad_triangle_normal(&x, centre, i, j);
         let d2 = (p - point).length_squared();
         if best.as_ref().is_none_or(|(b, _)| d2 < *b) {
             let mut weights = [0.25 * w[2]; 4];
@@ -150,7 +149,7 @@ impl BoundaryFeature {
                     for k in 0..4 {
                         let l = (k + 1) % 4;
                         if (ids[k], ids[l]) == (a, b) || (ids[k], ids[l]) == (b, a) {
-                            sum += quad_triangle_normal(&x, k, l);
+                            sum += quad_triangle_normal(&x, quad_centre(&x), k, l);
                         }
                     }
                 }
@@ -158,11 +157,11 @@ impl BoundaryFeature {
                     let Some(k) = ids.iter().position(|&n| n == nodes[i]) else {
                         continue;
                     };
-                    let centre = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+                    let centre = quad_centre(&x);
                     let (next, prev) = ((k + 1) % 4, (k + 3) % 4);
                     for (a, b, other) in [(k, next, next), (prev, k, prev)] {
                         let angle = (x[other] - x[k]).angle_between(centre - x[k]);
-                        sum += angle * quad_triangle_normal(&x, a, b);
+                        sum += angle * quad_triangle_normal(&x, centre, a, b);
                     }
                 }
             }
@@ -171,10 +170,13 @@ impl BoundaryFeature {
     }
 }
 
-/// Unit normal of a quad's triangle from corner `i` to corner `j` and the centroid (the
-/// triangles [`closest_on_quad`] splits a face into).
-fn quad_triangle_normal(x: &[DVec3; 4], i: usize, j: usize) -> DVec3 {
-    let centre = 0.25 * (x[0] + x[1] + x[2] + x[3]);
+/// The mean of a quad's corners, the apex of the triangles [`closest_on_quad`] splits it into.
+fn quad_centre(x: &[DVec3; 4]) -> DVec3 {
+    0.25 * (x[0] + x[1] + x[2] + x[3])
+}
+
+/// Unit normal of a quad's triangle from corner `i` to corner `j` and the quad's `centre`.
+fn quad_triangle_normal(x: &[DVec3; 4], centre: DVec3, i: usize, j: usize) -> DVec3 {
     (x[j] - x[i]).cross(centre - x[i]).normalize_or_zero()
 }
 
